@@ -1,46 +1,66 @@
 """Benchmark: solve time and IPOPT iterations of the flight OCP, variants side by side.
 
-Run by hand: .venv/bin/python benchmarks/bench_ocp.py [--nodes 101] [--repeats 3]
-Variants: the NDI formulation as built (radau3, L-BFGS Hessian), each other collocation
-scheme, the exact Hessian, CasADi code generation (jit) of the NLP functions, and the
-torque-driven formulation (Pinocchio ABA forward dynamics, torques as controls, no
-muscles/NDI).  Each variant is solved from the same forward-simulation guess; the
-problem is built (and for jit compiled) before the timer starts.  Medians over repeats,
-interleaved so load changes hit all variants alike.
+Run by hand: .venv/bin/python benchmarks/bench_ocp.py [--nodes 101] [--repeats 1]
+Variants: the NDI formulation as built (radau3, L-BFGS Hessian with history 30), each
+other collocation scheme, a shorter L-BFGS history, the exact Hessian, CasADi code
+generation (jit) of the NLP functions, and the torque-driven formulation (Pinocchio ABA
+forward dynamics, joint torques as controls, no muscles/NDI).
+
+Every variant runs the main job's pipeline: a 26-node solve of the same variant from the
+forward-simulated guess (the initial posture held by the muscles), then the fine grid
+from its interpolation.  The torque-driven guess is the same simulated motion with the
+joint torques the NDI law applied along it, so both formulations start from one
+physical trajectory.  Problems are built (and for jit compiled) before the timer starts.
+Medians over repeats, interleaved so load changes hit all variants alike.
 """
 from __future__ import annotations
 
 import argparse
 import statistics
 import time
+from dataclasses import replace
 
+import casadi as ca
 import numpy as np
 
+from skijump_pin import flight
 from skijump_pin.hill import get_hill
-from skijump_pin.jobs import forward_guess
-from skijump_pin.simulate import default_initial_x
+from skijump_pin.jobs import COARSE_NODES, forward_guess
 from skijump_pin.model import load_model
-from skijump_pin.ocp import FlightOCP, OcpSettings
+from skijump_pin.ocp import TORQUE_SCALE, FlightOCP, OcpSettings
+from skijump_pin.simulate import default_initial_x
+
+OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def torque_guess(model, t, X, U):
+    """The simulated NDI motion with the joint torques the NDI law applied along it."""
+    out = flight.dynamics(model).map(len(t))(X.T, U.T, ca.DM.zeros(2, len(t)))
+    return t, X[:, :14], np.asarray(out[1]).T / TORQUE_SCALE
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--nodes", type=int, default=101)
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=1)
     p.add_argument("--max-iter", type=int, default=3000)
     p.add_argument("--only", default=None, help="comma-separated variant names")
     args = p.parse_args()
     model, hill = load_model(), get_hill("okurayama")
     x0, u0 = default_initial_x()
     t, X, U, T = forward_guess(model, hill, x0, u0, (0.0, 0.0))
-    base = dict(nodes=args.nodes, print_level=0, max_iter=args.max_iter, time_limit_s=1800.0)
+    base = dict(nodes=args.nodes, print_level=0, max_iter=args.max_iter, time_limit_s=3600.0)
     variants = {
         "ndi radau3 (default)": OcpSettings(**base),
         "ndi legendre3": OcpSettings(scheme="legendre3", **base),
         "ndi trapezoidal": OcpSettings(scheme="trapezoidal", **base),
+        "ndi radau3 L-BFGS hist 6": OcpSettings(lbfgs_history=6, **base),
         "ndi radau3 exact Hessian": OcpSettings(hessian="exact", **base),
         "ndi radau3 jit (codegen)": OcpSettings(jit=True, **base),
-        "torque-driven ABA radau3": OcpSettings(formulation="torque", **base),
+        "torque ABA radau3": OcpSettings(formulation="torque", **base),
+        # Effort of the torque problem is mean((tau / 100 N m)^2), not of excitations:
+        # with weight 1 it stops in a local optimum near the guess (measured ~48 m).
+        "torque ABA w_effort 0.01": OcpSettings(formulation="torque", w_effort=0.01, **base),
     }
     if args.only:
         keep = set(args.only.split(","))
@@ -48,30 +68,33 @@ def main():
     problems = {}
     for name, s in variants.items():
         t0 = time.perf_counter()
-        ocp = FlightOCP(model, hill, s)
-        ocp.solver()
-        problems[name] = (ocp, time.perf_counter() - t0)
+        fine, coarse = FlightOCP(model, hill, s), FlightOCP(model, hill, replace(s, nodes=COARSE_NODES))
+        fine.solver(), coarse.solver()
+        problems[name] = (coarse, fine, time.perf_counter() - t0)
+        print(f"built {name} in {problems[name][2]:.1f} s", flush=True)
     rows = {k: [] for k in variants}
     for _ in range(args.repeats):
-        for name, (ocp, _) in problems.items():
-            if ocp.ndi:
-                w0, x_init = ocp.pack(t, X, U, T), x0
-            else:  # torque-driven: no muscle states, zero torques
-                w0 = ocp.pack(t, X[:, :14], np.zeros((len(t), 4)), T)
-                x_init = x0[:14]
-            sol = ocp.solve(w0, x_init)
-            rows[name].append((sol.stats["solve_time_s"], sol.stats["iterations"], sol.stats["status"],
-                               sol.stats["length_term"]))
-    print(f"flight OCP, {args.nodes} nodes, median of {args.repeats} (build time excluded)")
-    head = f"{'variant':<28} {'build s':>8} {'solve s':>8} {'iters':>6} {'s/iter':>7} {'length m':>9}  status"
+        for name, (coarse, fine, _) in problems.items():
+            guess, x_init = ((t, X, U, T), x0) if fine.ndi else (torque_guess(model, t, X, U) + (T,), x0[:14])
+            c = coarse.solve(coarse.pack(*guess), x_init)
+            start = (c.t, c.X, c.U, c.T) if c.stats["status"] in OK else guess
+            f = fine.solve(fine.pack(*start), x_init)
+            rows[name].append((c.stats["solve_time_s"], c.stats["iterations"], f.stats["solve_time_s"],
+                               f.stats["iterations"], f.stats["status"], f.stats["length_term"]))
+            print(f"{name}: coarse {rows[name][-1][0]:.1f} s / {rows[name][-1][1]} it, fine "
+                  f"{rows[name][-1][2]:.1f} s / {rows[name][-1][3]} it, {f.stats['status']}", flush=True)
+    print(f"\nflight OCP, {args.nodes} nodes after a {COARSE_NODES}-node start, median of {args.repeats} "
+          "(build time excluded)")
+    head = (f"{'variant':<26} {'build s':>8} {'coarse s':>9} {'it':>5} {'fine s':>8} {'it':>5} {'s/it':>6} "
+            f"{'total s':>8} {'ratio':>6} {'length m':>9}  status")
     print(head)
-    ref = statistics.median(r[0] for r in rows["ndi radau3 (default)"]) if "ndi radau3 (default)" in rows else None
+    med = {k: statistics.median(r[0] + r[2] for r in rs) for k, rs in rows.items()}
+    ref = med.get("ndi radau3 (default)")
     for name, rs in rows.items():
-        ts, its = [r[0] for r in rs], [r[1] for r in rs]
-        med, it = statistics.median(ts), statistics.median(its)
-        ratio = f" ({med / ref:.2f}x)" if ref else ""
-        print(f"{name:<28} {problems[name][1]:8.1f} {med:8.1f} {it:6.0f} {med / max(it, 1):7.3f} "
-              f"{rs[-1][3]:9.2f}  {rs[-1][2]}{ratio}")
+        m = [statistics.median(r[i] for r in rs) for i in range(4)]
+        ratio = f"{med[name] / ref:6.2f}" if ref else "     -"
+        print(f"{name:<26} {problems[name][2]:8.1f} {m[0]:9.1f} {m[1]:5.0f} {m[2]:8.1f} {m[3]:5.0f} "
+              f"{m[2] / max(m[3], 1):6.2f} {med[name]:8.1f} {ratio} {rs[-1][5]:9.2f}  {rs[-1][4]}")
 
 
 if __name__ == "__main__":

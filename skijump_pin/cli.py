@@ -34,7 +34,8 @@ def _request(args):
     from .request import parse_request
 
     settings = {"nodes": args.nodes, "scheme": args.scheme, "max_iter": args.max_iter}
-    weights = {k: w for k, w in (("length", args.w_length), ("effort", args.w_effort)) if w is not None}
+    weights = {k: w for k, w in (("length", args.w_length), ("effort", args.w_effort),
+                                                    ("smooth", args.w_smooth)) if w is not None}
     if weights:
         settings["weights"] = weights
     if args.initial:
@@ -95,6 +96,8 @@ def _job_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheme", default="radau3", help="radau3 (default), legendre3 or trapezoidal")
     p.add_argument("--w-length", type=float, default=None, help="weight of the jump length (default 1)")
     p.add_argument("--w-effort", type=float, default=None, help="weight of the control effort (default 1)")
+    p.add_argument("--w-smooth", type=float, default=None,
+                   help="weight of the excitation-rate penalty (default 0.01)")
     p.add_argument("--time-limit", type=float, default=1800.0,
                    help="IPOPT wall-time limit per solve, s (1..3600; default 1800)")
     p.add_argument("--max-iter", type=int, default=3000, help="IPOPT iteration limit")

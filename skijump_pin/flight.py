@@ -65,6 +65,13 @@ def contact_gaps(model, hill) -> ca.Function:
     return ca.Function("gaps", [q], [ca.vertcat(*gaps)], ["q"], ["gaps"])
 
 
+def contact_gap_rates(model, hill) -> ca.Function:
+    """gap_rates(q, v) -> d/dt of contact_gaps [m/s] (negative: approaching the hill)."""
+    q, v = ca.SX.sym("q", NQ), ca.SX.sym("v", NQ)
+    g = contact_gaps(model, hill)(q)
+    return ca.Function("gap_rates", [q, v], [ca.jtimes(g, q, v)], ["q", "v"], ["gap_rates"])
+
+
 def measure_x(model) -> ca.Function:
     q = ca.SX.sym("q", NQ)
     P, _ = model.frames(q, ca.SX.zeros(NQ))

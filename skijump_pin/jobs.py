@@ -25,7 +25,9 @@ from .simulate import T0, Simulator, default_initial_x
 
 # Weights of the cost (Eq. 6): length in units of 100 m against the mean squared
 # excitation; 1:1 makes 1 m of length worth a 0.1 change of all excitations' RMS.
-DEFAULT_WEIGHTS = {"length": 1.0, "effort": 1.0}
+# The excitation-rate weight (ocp.py) 0.01 makes an excitation swing of 0.35 at every
+# node cost about 1 m while a smooth 0-to-1 ramp over 0.5 s costs under 1 cm.
+DEFAULT_WEIGHTS = {"length": 1.0, "effort": 1.0, "smooth": 0.01}
 COARSE_NODES = 26  # first solve on a coarse grid, then refine (mesh continuation)
 
 
@@ -46,7 +48,7 @@ def ocp_settings(s: Settings, **extra) -> OcpSettings:
     w = {k: (getattr(s.weights, k) if getattr(s.weights, k) is not None else v)
          for k, v in DEFAULT_WEIGHTS.items()}
     fields = dict(nodes=s.nodes, scheme=s.scheme, w_length=float(w["length"]),
-                  w_effort=float(w["effort"]), time_limit_s=float(s.time_limit_s),
+                  w_effort=float(w["effort"]), w_smooth=float(w["smooth"]), time_limit_s=float(s.time_limit_s),
                   max_iter=int(s.max_iter))
     fields.update(extra)
     return OcpSettings(**fields)
@@ -103,7 +105,7 @@ def make_result(model, hill, request: JumpRequest, settings: OcpSettings, sol: O
     wind = np.array([request.wind.u, request.wind.w])
     F = flight.dynamics(model)
     N = len(sol.t)
-    U = np.vstack([sol.U, sol.U[-1:]])  # control of each node's interval (last: held)
+    U = sol.U  # at the nodes (piecewise linear in between)
     out = F.map(N)(sol.X.T, U.T, ca.repmat(ca.DM(wind), 1, N))
     tau = np.asarray(out[1]).T
     F_all = np.asarray(out[2])  # 3 x 5N: the per-body forces of each node side by side
@@ -123,7 +125,8 @@ def make_result(model, hill, request: JumpRequest, settings: OcpSettings, sol: O
         hill=hill.data.name, jumper={"mass": a.mass, "height": a.height, "ski_length": a.ski_length},
         wind={"u": float(wind[0]), "w": float(wind[1])},
         settings={"nodes": settings.nodes, "scheme": settings.scheme, "formulation": settings.formulation,
-                  "weights": {"length": settings.w_length, "effort": settings.w_effort},
+                  "weights": {"length": settings.w_length, "effort": settings.w_effort,
+                              "smooth": settings.w_smooth},
                   "tol": settings.tol, "initial": dict(request.settings.initial)},
         solver=sol.stats, iterations=iterations, where=lm["where"])
 

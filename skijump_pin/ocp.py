@@ -1,14 +1,19 @@
 """The optimal control problem of the flight, Piprek et al. 2018 Eq. (6), by direct collocation.
 
     min  -w_L * length(x_f) / 100 + w_E * (1/T) int_0^T |u|^2 dt
+         + w_S * (tau^2/T) int_0^T |du/dt|^2 dt          tau = 0.1 s
     s.t. x' = f(x, u)                      NDI closed loop (flight.py)
          x(0) = x0                         Eq. (7) (initial_state.py) + muscles at rest
          ski points above the hill         path, every node
          ski angle of attack in the data's range, joints in their ranges (bounds)
-         ski tail on the landing profile   at the free final time T
+         ski tail on the landing profile,  at the free final time T,
+         descending at >= 0.5 m/s
 
 Transcription: `nodes` mesh points linearly spaced in time (101 in the paper), controls
-piecewise constant on each interval, the collocation scheme of collocation.py (default
+piecewise linear between the nodes (continuous after t0: a jump between intervals would
+start an activation transient inside an interval that the collocation polynomial cannot
+follow; at t0 they may step from the take-off hold, as a fixed start would force a ramp
+over the whole first interval: 51 instead of 99 m at 11 nodes), the collocation scheme of collocation.py (default
 Radau IIA, 3 points), all intervals evaluated at once with `Function.map`; IPOPT (MUMPS)
 with tolerance 1e-5 (paper Section 4).  Decision variables are scaled to order one.
 The formulation "torque" replaces the muscles + NDI by joint torques as controls and
@@ -32,6 +37,8 @@ V_MAX_DEG = 40.0  # realistic V: each ski yawed 15-20 deg (Virmavirta & Kivekas 
 LENGTH_SCALE = 100.0  # m: the length term is O(1)
 TORQUE_SCALE = 100.0  # N m: torque controls of the "torque" formulation are O(1)
 BODY_ALPHA_MAX_DEG = 60.0
+LANDING_SINK_MIN = 0.5  # m/s: least vertical speed of the ski tail onto the slope at landing
+SMOOTH_TAU = 0.1  # s: time scale of the excitation-rate penalty (activation ~15-60 ms)
 NODES_RANGE = (11, 301)
 TIME_RANGE = (0.5, 8.0)  # s, bounds on the free flight duration after t0
 
@@ -42,6 +49,7 @@ class OcpSettings:
     scheme: str = "radau3"
     w_length: float = 1.0
     w_effort: float = 1.0
+    w_smooth: float = 0.01  # excitation-rate penalty (see _build); 0 = off
     tol: float = 1e-5  # paper Section 4
     max_iter: int = 1000
     time_limit_s: float = 600.0
@@ -62,7 +70,7 @@ class OcpSettings:
             raise ValueError(f"nodes must be an integer in {lo}..{hi}, got {self.nodes!r}")
         if self.scheme not in SCHEMES:
             raise ValueError(f"scheme must be one of {', '.join(SCHEMES)}, got {self.scheme!r}")
-        for name in ("w_length", "w_effort"):
+        for name in ("w_length", "w_effort", "w_smooth"):
             w = getattr(self, name)
             if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w) or not 0 <= w <= 1e3:
                 raise ValueError(f"{name} must be a number in 0..1000, got {w!r}")
@@ -84,7 +92,7 @@ class OcpSettings:
 class OcpSolution:
     t: np.ndarray  # (N,) s from t0
     X: np.ndarray  # (N, nx) physical units
-    U: np.ndarray  # (N-1, nu) piecewise constant
+    U: np.ndarray  # (N, nu) at the nodes, piecewise linear in between
     T: float
     stats: dict
     iterations: list = field(default_factory=list)
@@ -199,7 +207,7 @@ class FlightOCP:
         T = ca.MX.sym("T")
         Xs = ca.MX.sym("X", nx, N)
         Zs = [ca.MX.sym(f"Z{j}", nx, K) for j in range(d)]
-        U = ca.MX.sym("U", nu, K)
+        U = ca.MX.sym("U", nu, N)  # at the nodes; linear in between
         p = ca.MX.sym("p", nx + 2)  # parameters: initial state, wind (u, w)
         x0, wind = p[:nx], p[nx:]
         windK = ca.repmat(wind, 1, K)
@@ -214,21 +222,22 @@ class FlightOCP:
             lbg.append(np.zeros(expr.numel())), ubg.append(np.zeros(expr.numel()))
 
         Xk, Xk1 = X[:, :K], X[:, 1:]
+        Uk, Uk1 = U[:, :K], U[:, 1:]
         if s.scheme == "trapezoidal":
-            fk, fk1 = fmap(Xk, U, windK), fmap(Xk1, U, windK)
+            fk, fk1 = fmap(Xk, Uk, windK), fmap(Xk1, Uk1, windK)
             eq(ca.diag(iscale) @ (Xk1 - Xk - h / 2 * (fk + fk1)))
-            quad = ca.sum1(ca.sum2(U**2)) * h
         else:
             for j in range(d):
                 xp = sch.C[0, j] * Xk
                 for r in range(d):
                     xp = xp + sch.C[r + 1, j] * Z[r]
-                eq(ca.diag(iscale) @ (xp - h * fmap(Z[j], U, windK)))
+                uj = (1 - sch.tau[j]) * Uk + sch.tau[j] * Uk1
+                eq(ca.diag(iscale) @ (xp - h * fmap(Z[j], uj, windK)))
             xend = sch.D[0] * Xk
             for r in range(d):
                 xend = xend + sch.D[r + 1] * Z[r]
             eq(ca.diag(iscale) @ (Xk1 - xend))
-            quad = ca.sum1(ca.sum2(U**2)) * h  # controls are constant on each interval
+        quad = ca.sum1(ca.sum2(Uk**2 + Uk * Uk1 + Uk1**2)) * h / 3  # exact for linear u
         eq((X[:, 0] - x0) * iscale)
 
         # Path constraints at the nodes: ski points above the hill, ski angle of attack.
@@ -247,13 +256,23 @@ class FlightOCP:
         lo_b = np.tile(np.array([0, 0, 0, a_lo, a_lo]), K)
         hi_b = np.tile(np.array([math.radians(BODY_ALPHA_MAX_DEG)] * 3 + [a_hi, a_hi]), K)
         lbg.append(lo_b), ubg.append(hi_b)
-        # Landing: the ski tail (the lowest ski point in flight) touches the profile.
+        # Landing: the ski tail (the lowest ski point in flight) touches the profile,
+        # descending onto it.  A grazing touch (zero sink rate) is what the optimum
+        # otherwise finds: it slid the tail along the slope at zero gap over the last
+        # nodes, which makes the landing point (and the length) arbitrarily sensitive
+        # to height; replays from late nodes then landed 1-5 m away.
         tail = flight.CONTACT_FRAMES.index("ski_left_tail")
         eq(P[tail, N - 1])
+        sink = flight.contact_gap_rates(self.model, self.hill)(X[:7, N - 1], X[7:14, N - 1])[tail]
+        g.append(sink), lbg.append([-np.inf]), ubg.append([-LANDING_SINK_MIN])
 
         length = self.hill.length(flight.measure_x(self.model)(X[:7, N - 1]))
         effort = quad / T
-        J = -s.w_length * length / LENGTH_SCALE + s.w_effort * effort
+        # Excitation rate, (tau^2/T) int |du/dt|^2 dt (exact for linear u).  Redundant
+        # agonist/antagonist pairs leave the excitations free to swing at little cost in
+        # length; the rate penalty makes the optimum smooth and unique.
+        smooth = SMOOTH_TAU**2 * ca.sum1(ca.sum2((Uk1 - Uk)**2)) / h / T
+        J = -s.w_length * length / LENGTH_SCALE + s.w_effort * effort + s.w_smooth * smooth
 
         w = ca.vertcat(T, ca.vec(Xs), *[ca.vec(z) for z in Zs], ca.vec(U))
         self._layout = (N, K, d)
@@ -261,9 +280,9 @@ class FlightOCP:
         lo, hi = self._bounds()
         ulo, uhi = (0.0, 1.0) if self.ndi else (-5.0, 5.0)
         self.lbw = np.concatenate([[TIME_RANGE[0]], np.tile(lo / self._scales(), N),
-                                   np.tile(lo / self._scales(), d * K), np.full(nu * K, ulo)])
+                                   np.tile(lo / self._scales(), d * K), np.full(nu * N, ulo)])
         self.ubw = np.concatenate([[TIME_RANGE[1]], np.tile(hi / self._scales(), N),
-                                   np.tile(hi / self._scales(), d * K), np.full(nu * K, uhi)])
+                                   np.tile(hi / self._scales(), d * K), np.full(nu * N, uhi)])
         self.g = ca.vertcat(*g)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         # Expanded to SX: CasADi's SX Jacobians and Hessians of the whole (block-sparse)
@@ -275,11 +294,12 @@ class FlightOCP:
         self.nlp = {"x": ws, "p": ps, "f": Js, "g": gs}
         self.length_fn = ca.Function("length", [w], [length])
         self.effort_fn = ca.Function("effort", [w], [effort])
+        self.smooth_fn = ca.Function("smooth", [w, p], [smooth])
         self.nw = w.numel()
 
     # ---- guesses ---------------------------------------------------------------------
     def pack(self, t, X, U, T) -> np.ndarray:
-        """Decision vector from a trajectory (t from 0, X (n, nx), U (n or n-1, nu))."""
+        """Decision vector from a trajectory (t from 0, X (n, nx), U (n or 1, nu))."""
         N, K, d = self._layout
         sch = scheme(self.settings.scheme)
         t = np.asarray(t, float) - t[0]
@@ -290,10 +310,10 @@ class FlightOCP:
         for tau in sch.tau:
             tc = tn[:K] + tau * h
             Zi.append(np.column_stack([np.interp(tc, t * T / t[-1], X[:, i]) for i in range(self.nx)]))
-        # U: samples at the times t (or at t[:-1], piecewise constant); one row: constant.
+        # U: samples at the times t; one row: constant.
         U = np.atleast_2d(np.asarray(U, float))
         tu = t[:len(U)] * T / t[-1]
-        Ui = np.column_stack([np.interp(tn[:K], tu, U[:, i]) for i in range(self.nu)])
+        Ui = np.column_stack([np.interp(tn, tu, U[:, i]) for i in range(self.nu)])
         sc = self._scales()
         parts = [[T], (Xi / sc).ravel()] + [(z / sc).ravel() for z in Zi] + [Ui.ravel()]
         w = np.concatenate(parts)
@@ -328,12 +348,13 @@ class FlightOCP:
         x0 = np.asarray(x0, float)
         if x0.shape != (self.nx,):
             raise ValueError(f"x0 must have {self.nx} entries for formulation {self.settings.formulation}")
+        p = np.concatenate([x0, np.asarray(wind, float)])
         t_build = time.perf_counter()
         solver = self.solver()
         cb = self._progress
         cb.start(progress, should_stop)
         t0 = time.perf_counter()
-        sol = solver(x0=w0, p=np.concatenate([x0, np.asarray(wind, float)]),
+        sol = solver(x0=w0, p=p,
                      lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
         wall = time.perf_counter() - t0
         st = solver.stats()
@@ -345,7 +366,8 @@ class FlightOCP:
         stats = {"status": st.get("return_status", "unknown"), "success": bool(st.get("success", False)),
                  "iterations": int(st.get("iter_count", len(cb.log))), "solve_time_s": wall,
                  "objective": float(sol["f"]), "length_term": float(self.length_fn(w)),
-                 "effort": float(self.effort_fn(w)), "n_variables": self.nw, "n_constraints": self.g.numel(),
+                 "effort": float(self.effort_fn(w)), "smoothness": float(self.smooth_fn(w, p)),
+                 "n_variables": self.nw, "n_constraints": self.g.numel(),
                  "formulation": self.settings.formulation, "scheme": self.settings.scheme, "nodes": N,
                  "build_time_s": t0 - t_build,
                  "t_proc_total_s": float(st.get("t_proc_total", float("nan"))) if "t_proc_total" in st else None}

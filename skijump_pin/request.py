@@ -16,7 +16,7 @@ The request (JSON object; all lengths in m, masses in kg, speeds in m/s)::
       "wind":     {"u": 0.0, "w": 0.0},  # optional, default no wind
       "settings": {                      # optional
           "nodes": 101, "scheme": "radau3",
-          "weights": {"length": 1.0, "effort": 0.01},   # each optional (solver default)
+          "weights": {"length": 1.0, "effort": 0.01, "smooth": 0.01},   # each optional (solver default)
           "initial": {"torso_pitch_deg": 20},           # overrides of the paper's Eq. 7
           "time_limit_s": 300, "max_iter": 1000
       },
@@ -89,6 +89,7 @@ class Wind:
 class Weights:
     length: Optional[float] = None  # None: the solver's default
     effort: Optional[float] = None
+    smooth: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -130,7 +131,8 @@ class JumpRequest:
             "wind": {"u": float(self.wind.u), "w": float(self.wind.w)},
             "settings": {
                 "nodes": s.nodes, "scheme": s.scheme,
-                "weights": {k: v for k, v in (("length", s.weights.length), ("effort", s.weights.effort))
+                "weights": {k: v for k, v in (("length", s.weights.length), ("effort", s.weights.effort),
+                                                       ("smooth", s.weights.smooth))
                             if v is not None},
                 "initial": {k: float(s.initial[k]) for k in sorted(s.initial)},
                 "time_limit_s": float(s.time_limit_s), "max_iter": s.max_iter,
@@ -296,7 +298,7 @@ def _parse_settings(v) -> Settings:
             raise RequestError("settings.scheme", f"must be one of {', '.join(SCHEMES)}, got {v['scheme']!r:.80}")
         kw["scheme"] = v["scheme"]
     if "weights" in v:
-        w = _obj(v["weights"], "settings.weights", {"length", "effort"})
+        w = _obj(v["weights"], "settings.weights", {"length", "effort", "smooth"})
         kw["weights"] = Weights(**{k: _num(x, f"settings.weights.{k}", 0.0, WEIGHT_MAX) for k, x in w.items()})
     if "initial" in v:
         ini = _obj(v["initial"], "settings.initial", set(INITIAL_RANGES))

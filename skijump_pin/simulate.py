@@ -1,7 +1,8 @@
 """Forward simulation of a jump: integrate the closed loop until the skis touch the hill.
 
-Controls are piecewise constant on a given grid (as in the collocation), so optimised
-excitations replay exactly the way they were optimised.  Integration uses CasADi's
+Controls are given on a time grid, piecewise linear between its points (as the
+collocation optimises them) or piecewise constant, so optimised excitations replay
+exactly the way they were optimised.  Integration uses CasADi's
 CVODES integrator over each control interval, subdivided into steps of at most `max_step`
 whose end points are checked for contact; the landing instant is then located by
 bisection on the step (integrating again to the trial time), to `t_tol`.
@@ -40,59 +41,82 @@ class Simulator:
     def __init__(self, model, hill, opts: flight.FlightOptions = flight.FlightOptions(), tol=1e-9):
         self.model, self.hill, self.opts = model, hill, opts
         self.f = flight.dynamics(model, opts)
-        x, p = ca.SX.sym("x", flight.NX), ca.SX.sym("p", flight.NU + 2)
-        xdot = self.f(x, p[:flight.NU], p[flight.NU:])[0]
-        dt = ca.SX.sym("dt")
-        # Time-scaled ODE on [0, 1] so one integrator object serves every step length.
-        dae = {"x": x, "p": ca.vertcat(p, dt), "ode": dt * xdot}
+        nu = flight.NU
+        x, p = ca.SX.sym("x", flight.NX), ca.SX.sym("p", 2 * nu + 2)  # u at step start, end; wind
+        tau, dt = ca.SX.sym("tau"), ca.SX.sym("dt")
+        u = p[:nu] + tau * (p[nu:2 * nu] - p[:nu])  # linear over the step
+        xdot = self.f(x, u, p[2 * nu:])[0]
+        # Time-scaled ODE on [0, 1] (tau = time / dt) so one integrator serves every step.
+        dae = {"x": ca.vertcat(x, tau), "p": ca.vertcat(p, dt), "ode": ca.vertcat(dt * xdot, 1)}
         self.step = ca.integrator("step", "cvodes", dae, 0.0, 1.0, {"abstol": tol, "reltol": tol})
         self.gaps = flight.contact_gaps(model, hill)
         self.measure = flight.measure_x(model)
 
-    def _advance(self, x, p, dt):
-        return self.step(x0=x, p=np.concatenate([p, [dt]]))["xf"].full().ravel()
+    def _advance(self, x, ua, ub, wind, dt):
+        xf = self.step(x0=np.append(x, 0.0), p=np.concatenate([ua, ub, wind, [dt]]))["xf"]
+        return xf.full().ravel()[:-1]
 
     def _gap(self, x):
         return float(np.min(self.gaps(x[:flight.NQ]).full()))
 
-    def run(self, x0, t_grid=None, U=None, wind=(0.0, 0.0), t_max=8.0, max_step=0.01, t_tol=1e-5):
-        """Integrate from x0 (at t = T0) with controls U[k] on [t_grid[k], t_grid[k+1]).
+    def run(self, x0, t_grid=None, U=None, wind=(0.0, 0.0), t_max=8.0, max_step=0.01, t_tol=1e-5,
+            interpolation="previous"):
+        """Integrate from x0 (at t = T0) with the controls U on t_grid.
 
+        interpolation "previous": U[k] on [t_grid[k], t_grid[k+1]) (len(U) < len(t_grid));
+        "linear": U[k] at t_grid[k], linear in between (len(U) == len(t_grid)).
         t_grid/U default to constant zero excitation; after the grid's end the last
         control is held.  Stops at landing or at T0 + t_max."""
         if U is None:
             t_grid, U = np.array([T0, T0 + t_max]), np.zeros((1, flight.NU))
         t_grid, U = np.asarray(t_grid, float), np.atleast_2d(np.asarray(U, float))
+        if interpolation not in ("previous", "linear"):
+            raise ValueError(f"interpolation must be 'previous' or 'linear', got {interpolation!r}")
+        if interpolation == "linear" and len(U) != len(t_grid):
+            raise ValueError(f"linear controls need one row per grid time: {len(U)} rows, {len(t_grid)} times")
+        wind = np.asarray(wind, float)
+
+        def u_at(t, k):  # control at time t within interval k
+            if interpolation == "previous" or k + 1 >= len(t_grid):
+                return U[min(k, len(U) - 1)]
+            s = np.clip((t - t_grid[k]) / (t_grid[k + 1] - t_grid[k]), 0.0, 1.0)
+            return (1 - s) * U[k] + s * U[k + 1]
+
         x = np.asarray(x0, float).copy()
         if self._gap(x) <= 0:
             raise ValueError("initial state is on or below the hill")
         ts, xs, us = [T0], [x.copy()], [U[0]]
         t, k = T0, 0
         t_end = T0 + t_max
+        n_seg = len(U) if interpolation == "previous" else len(U) - 1  # intervals with own controls
         while t < t_end - 1e-12:
-            while k + 1 < len(U) and t >= t_grid[k + 1] - 1e-12:
+            while k + 1 <= n_seg and k + 1 < len(t_grid) and t >= t_grid[k + 1] - 1e-12:
                 k += 1
-            seg_end = t_grid[k + 1] if k + 1 < len(t_grid) and k + 1 < len(U) else t_end
+            seg_end = t_grid[k + 1] if k + 1 < len(t_grid) and k < n_seg else t_end
             seg_end = min(seg_end, t_end)
-            p = np.concatenate([U[k], wind])
             h = min(max_step, seg_end - t)
-            x_new = self._advance(x, p, h)
+            ua = u_at(t, k)
+
+            def advance(dt):
+                return self._advance(x, ua, u_at(t + dt, k), wind, dt)
+
+            x_new = advance(h)
             if self._gap(x_new) <= 0:  # contact within this step: bisect its time
                 lo, hi = 0.0, h
                 while hi - lo > t_tol:
                     mid = 0.5 * (lo + hi)
-                    if self._gap(self._advance(x, p, mid)) > 0:
+                    if self._gap(advance(mid)) > 0:
                         lo = mid
                     else:
                         hi = mid
-                x_land = self._advance(x, p, hi)
-                ts.append(t + hi), xs.append(x_land), us.append(U[k])
+                x_land = advance(hi)
+                ts.append(t + hi), xs.append(x_land), us.append(u_at(t + hi, k))
                 xm = float(self.measure(x_land[:flight.NQ]))
                 return Simulation(np.array(ts), np.array(xs), np.array(us), True,
                                   float(self.hill.length(xm)), xm)
             t += h
             x = x_new
-            ts.append(t), xs.append(x.copy()), us.append(U[k])
+            ts.append(t), xs.append(x.copy()), us.append(u_at(t, k))
         return Simulation(np.array(ts), np.array(xs), np.array(us), False, float("nan"), float("nan"))
 
 

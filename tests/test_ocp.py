@@ -47,25 +47,49 @@ def test_fast_problem_solves_and_lands_plausibly(calm):
     # Bounds held: excitations in 0..1, V within its realistic range.
     assert calm.excitations.min() >= -1e-7 and calm.excitations.max() <= 1 + 1e-7  # IPOPT bound_relax_factor 1e-8
     assert calm.q[:, 6].max() <= math.radians(40.0) + 1e-6
+    # The ski tail lands descending onto the slope (not grazing it).
+    model, hill = _model(default_request().jumper), get_hill("okurayama")
+    tail = flight.CONTACT_FRAMES.index("ski_left_tail")
+    assert abs(float(flight.contact_gaps(model, hill)(calm.q[-1])[tail])) < 1e-5
+    assert float(flight.contact_gap_rates(model, hill)(calm.q[-1], calm.v[-1])[tail]) <= -0.5 + 1e-6
+
+
+def test_second_half_replays_to_the_optimised_landing(model, calm):
+    # From the mid-flight node on, the optimised (piecewise-linear) excitations replayed
+    # open loop through the simulator land where the optimiser landed: the collocation
+    # is accurate once the take-off transient is over, and the landing (tail descending
+    # onto the slope, not grazing it) is well conditioned.  The whole flight from t0 is
+    # the slow test below.
+    r = calm
+    k = len(r.t) // 2
+    sim = Simulator(model, get_hill("okurayama"))
+    x = np.hstack([r.q[k], r.v[k], r.muscle_states[k]])
+    s = sim.run(x, r.t[k:] - r.t[k] + T0, r.excitations[k:], t_max=r.flight_time - r.t[k] + 1.0,
+                interpolation="linear")
+    assert s.landed
+    assert abs(s.jump_length - r.jump_length) < 0.5
+    assert abs(s.t[-1] - T0 - (r.flight_time - r.t[k])) < 0.05
 
 
 @pytest.fixture(scope="module")
 def default_result():
-    # The default case; it takes ~9 minutes here (26-node start ~50 s, then ~420 L-BFGS
+    # The default case; it takes ~6-9 minutes here (26-node start ~50 s, then ~280 L-BFGS
     # iterations on 101 nodes), so the wall-time limit is raised past a request's 600 s.
     return optimise(default_request(), print_level=0, time_limit_s=1800.0)
 
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason="open-loop replay through the pitch-unstable flight drifts: measured "
-                   "114.0 m replayed vs 111.2 m optimised at 101 nodes (25 m short at 21 nodes)")
+                   "112.4 m replayed vs 110.7 m optimised at 101 nodes, while replays from mid-flight "
+                   "land within cm: collocation defects of ~1e-3 rad/s in pitch rate during the first "
+                   "second grow e-fold every ~0.5 s")
 def test_replayed_controls_reproduce_the_trajectory(model, default_result):
-    # The optimised excitations of the default (101-node) problem, piecewise constant as
+    # The optimised excitations of the default (101-node) problem, piecewise linear as
     # optimised, replayed open loop through the simulator (CVODES, 1e-9).
     r = default_result
     sim = Simulator(model, get_hill("okurayama"))
     x0 = np.hstack([r.q[0], r.v[0], r.muscle_states[0]])
-    s = sim.run(x0, r.t, r.excitations[:-1], t_max=r.flight_time - T0 + 1.0)
+    s = sim.run(x0, r.t, r.excitations, t_max=r.flight_time - T0 + 1.0, interpolation="linear")
     assert s.landed
     assert abs(s.jump_length - r.jump_length) < 1.0
     assert abs(s.flight_time - r.flight_time) < 0.1

@@ -18,6 +18,12 @@ def test_defaults_and_round_trip():
     assert parse_request(json.dumps(GOOD)) == r and parse_request(json.dumps(GOOD).encode()) == r
 
 
+def test_weights_round_trip():
+    r = parse_request({**GOOD, "settings": {"weights": {"smooth": 0.5, "length": 2}}})
+    assert (r.settings.weights.smooth, r.settings.weights.length, r.settings.weights.effort) == (0.5, 2, None)
+    assert parse_request(r.to_dict()) == r
+
+
 def test_hash_ignores_request_id_and_formatting():
     a = parse_request({**GOOD, "request_id": "a"})
     b = parse_request(json.dumps({"hill": "OKURAYAMA", "jumper": {"height": 1.84, "mass": 70.0}, "request_id": "b"}))
@@ -39,6 +45,8 @@ def test_hill_data_dict():
     ({**GOOD, "settings": {"nodes": 302}}, "settings.nodes", "11..301"),
     ({**GOOD, "settings": {"nodes": True}}, "settings.nodes", "integer"),
     ({**GOOD, "settings": {"scheme": "rk4"}}, "settings.scheme", "radau3"),
+    ({**GOOD, "settings": {"weights": {"smooth": -0.1}}}, "settings.weights.smooth", "0..1000"),
+    ({**GOOD, "settings": {"weights": {"rate": 1}}}, "settings.weights.rate", "allowed keys"),
     ({**GOOD, "settings": {"time_limit_s": 0.5}}, "settings.time_limit_s", "1..600"),
     ({**GOOD, "settings": {"initial": {"v_angle_deg": 90}}}, "settings.initial.v_angle_deg", "0..40"),
     ({**GOOD, "hill": "atlantis"}, "hill", "known hills"),

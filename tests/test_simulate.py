@@ -58,3 +58,25 @@ def test_replaying_constant_controls_is_deterministic(model):
     a = sim.run(x0, np.array([T0, T0 + 5]), u0[None, :])
     b = sim.run(x0, np.array([T0, T0 + 5]), u0[None, :])
     assert a.jump_length == b.jump_length and a.flight_time == b.flight_time
+
+
+def test_linear_controls_follow_the_ramp_not_the_grid(model):
+    # One excitation ramp, given on a 2-point and on a 5-point grid: piecewise-linear
+    # replay is the same ramp either way (the integrator sees u(t), not the grid), while
+    # holding the first value of each interval ("previous") is not.
+    hill = get_hill("okurayama")
+    x0, u0 = default_initial_x()
+    sim = Simulator(model, hill)
+    u1 = u0.copy()
+    u1[1] = 0.8  # shoulder antagonist up to 0.8 over 0.4 s
+    t2 = np.array([T0, T0 + 0.4])
+    t5 = np.linspace(T0, T0 + 0.4, 5)
+    U5 = np.array([u0 + (u1 - u0) * s for s in np.linspace(0, 1, 5)])
+    a = sim.run(x0, t2, np.vstack([u0, u1]), t_max=0.6, interpolation="linear")
+    b = sim.run(x0, t5, U5, t_max=0.6, interpolation="linear")
+    c = sim.run(x0, t5, U5[:-1], t_max=0.6, interpolation="previous")
+    assert np.allclose(a.x[-1], b.x[-1], atol=1e-7)
+    assert np.abs(c.x[-1, 3] - a.x[-1, 3]) > 1e-4  # the held steps move the arms differently
+    assert np.allclose(b.u[-1], u1)  # the last value is held after the grid
+    with pytest.raises(ValueError, match="one row per grid time"):
+        sim.run(x0, t5, U5[:-1], interpolation="linear")
