@@ -1,8 +1,8 @@
 """Benchmark: solve time and IPOPT iterations of the flight OCP, variants side by side.
 
 Run by hand: .venv/bin/python benchmarks/bench_ocp.py [--nodes 101] [--repeats 1]
-Variants: the NDI formulation as built (radau3, L-BFGS Hessian with history 30), each
-other collocation scheme, a shorter L-BFGS history, the exact Hessian, CasADi code
+Variants: the NDI formulation as built (radau3, L-BFGS Hessian with history 6 from 26
+nodes on), each other collocation scheme, the longer L-BFGS history 30, the exact Hessian, CasADi code
 generation (jit) of the NLP functions, and the torque-driven formulation (Pinocchio ABA
 forward dynamics, joint torques as controls, no muscles/NDI).
 
@@ -54,7 +54,7 @@ def main():
         "ndi radau3 (default)": OcpSettings(**base),
         "ndi legendre3": OcpSettings(scheme="legendre3", **base),
         "ndi trapezoidal": OcpSettings(scheme="trapezoidal", **base),
-        "ndi radau3 L-BFGS hist 6": OcpSettings(lbfgs_history=6, **base),
+        "ndi radau3 L-BFGS hist 30": OcpSettings(lbfgs_history=30, **base),
         "ndi radau3 exact Hessian": OcpSettings(hessian="exact", **base),
         "ndi radau3 jit (codegen)": OcpSettings(jit=True, **base),
         "torque ABA radau3": OcpSettings(formulation="torque", **base),

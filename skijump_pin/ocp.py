@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass, field
+from typing import Optional
 
 import casadi as ca
 import numpy as np
@@ -57,7 +58,12 @@ class OcpSettings:
     jit: bool = False  # compile the NLP functions with CasADi's code generation + gcc
     print_level: int = 5  # IPOPT's; 0 = quiet
     hessian: str = "limited-memory"  # or "exact" (see the benchmark)
-    lbfgs_history: int = 30  # IPOPT limited_memory_max_history (default 6): fewer iterations
+    # IPOPT limited_memory_max_history; None: 30 below 26 nodes, else 6 (IPOPT's default).
+    # Each iteration costs 2 x history back-solves with a factor that grows with the grid:
+    # at 101 nodes history 30 took 1.33 s per iteration and 6 took 0.53 s, in 264 and 259
+    # iterations to the same optimum (bench_ocp); on coarse grids the longer history saves
+    # iterations (11 nodes: 90 against 155, and a 60 kg jumper converges only with 30).
+    lbfgs_history: Optional[int] = None
     # IPOPT's "acceptable" stop: after 15 iterations at 10x the tolerance (constraints
     # still to 1e-6).  With the L-BFGS Hessian the last digits of the dual infeasibility
     # converge slowly on large grids; this ends with Solved_To_Acceptable_Level then.
@@ -86,6 +92,15 @@ class OcpSettings:
             raise ValueError(f"hessian must be 'exact' or 'limited-memory', got {self.hessian!r}")
         if self.formulation not in ("ndi", "torque"):
             raise ValueError(f"formulation must be 'ndi' or 'torque', got {self.formulation!r}")
+        h = self.lbfgs_history
+        if h is not None and (isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= 100):
+            raise ValueError(f"lbfgs_history must be an integer in 1..100 or None, got {h!r}")
+
+    @property
+    def history(self) -> int:
+        if self.lbfgs_history is not None:
+            return self.lbfgs_history
+        return 30 if self.nodes < 26 else 6
 
 
 @dataclass
@@ -333,7 +348,7 @@ class FlightOCP:
                 "ipopt.print_level": s.print_level, "print_time": False,
                 "ipopt.linear_solver": s.linear_solver, "iteration_callback": cb,
                 "ipopt.hessian_approximation": s.hessian,
-                "ipopt.limited_memory_max_history": s.lbfgs_history,
+                "ipopt.limited_memory_max_history": s.history,
                 "ipopt.acceptable_tol": s.acceptable_tol, "ipopt.acceptable_iter": 15,
                 "ipopt.acceptable_constr_viol_tol": 1e-6,
                 "error_on_fail": False}

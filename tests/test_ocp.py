@@ -73,7 +73,7 @@ def test_second_half_replays_to_the_optimised_landing(model, calm):
 
 @pytest.fixture(scope="module")
 def default_result():
-    # The default case; it takes ~6-9 minutes here (26-node start ~50 s, then ~280 L-BFGS
+    # The default case; it takes ~3 minutes here (26-node start ~20 s, then ~260 L-BFGS
     # iterations on 101 nodes), so the wall-time limit is raised past a request's 600 s.
     return optimise(default_request(), print_level=0, time_limit_s=1800.0)
 
@@ -133,6 +133,9 @@ def test_impossible_settings_are_refused(settings, field):
         parse_request({"jumper": {"mass": 70, "height": 1.84}, "hill": "atlantis"})
     with pytest.raises(ValueError, match="nodes"):
         OcpSettings(nodes=3)
+    with pytest.raises(ValueError, match="lbfgs_history"):
+        OcpSettings(lbfgs_history=0)
+    assert OcpSettings(nodes=11).history == 30 and OcpSettings().history == 6
 
 
 def test_unsolvable_problem_returns_status_not_exception():

@@ -330,8 +330,10 @@ def test_scale_out_through_router(tmp_path):
             srv, _ = start_server(tmp_path, name=f"res{i}", workers=1, connect=[rep], server_id=f"srv{i}")
             servers.append(srv)
         with Client(rep) as c:
-            t_end = time.monotonic() + 10
-            while len(c.servers()) < 2 and time.monotonic() < t_end:
+            # Status replies and liveliness tokens travel separately through the router:
+            # wait for both (under load the tokens arrived after the status replies).
+            t_end = time.monotonic() + 20
+            while (len(c.servers()) < 2 or len(c.workers()) < 2) and time.monotonic() < t_end:
                 time.sleep(0.2)
             assert sorted(s["server_id"] for s in c.servers()) == ["srv0", "srv1"]
             assert c.workers() == ["srv0", "srv1"]
