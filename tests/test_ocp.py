@@ -80,9 +80,9 @@ def default_result():
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=False, reason="open-loop replay through the pitch-unstable flight drifts: measured "
-                   "112.4 m replayed vs 110.7 m optimised at 101 nodes, while replays from mid-flight "
-                   "land within cm: collocation defects of ~1e-3 rad/s in pitch rate during the first "
-                   "second grow e-fold every ~0.5 s")
+                   "108.0 m replayed vs 110.7 m optimised at 101 nodes, while replays from t >= 1.5 s "
+                   "land within 5 cm: collocation defects of ~1e-3 rad/s in pitch rate during the "
+                   "first second grow e-fold every ~0.5 s")
 def test_replayed_controls_reproduce_the_trajectory(model, default_result):
     # The optimised excitations of the default (101-node) problem, piecewise linear as
     # optimised, replayed open loop through the simulator (CVODES, 1e-9).
