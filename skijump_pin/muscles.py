@@ -28,8 +28,7 @@ available in this project); equations are therefore cited by name.
 
 Non-smooth points and how they are handled (the same code feeds IPOPT):
 * |x|^nu of the force-length relation: replaced by (x^2+eps^2)^(nu/2) - eps^nu
-  (exactly 0 at l_opt, C-infinity; BRANCH_BLEND = 0.01  # concentric/eccentric blend width in C0, relative (contraction_velocity)
-EPS_FL = 1e-4 in units of l_opt).
+  (exactly 0 at l_opt, C-infinity; EPS_FL = 1e-4 in units of l_opt).
 * ascending / descending limb, L_Arel, concentric / eccentric branch, PEE and SEE
   slack: chosen with `casadi.if_else` (numpy: `np.where`).  All these switches are
   C1 (continuous value and slope) except the concentric/eccentric one: there l_CE_dot

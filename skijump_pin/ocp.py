@@ -13,8 +13,8 @@ Transcription: `nodes` mesh points linearly spaced in time (101 in the paper), c
 piecewise linear between the nodes (continuous after t0: a jump between intervals would
 start an activation transient inside an interval that the collocation polynomial cannot
 follow; at t0 they may step from the take-off hold, as a fixed start would force a ramp
-over the whole first interval: 51 instead of 99 m at 11 nodes), the collocation scheme of collocation.py (default
-Radau IIA, 3 points), all intervals evaluated at once with `Function.map`; IPOPT (MUMPS)
+over the whole first interval: 51 instead of 99 m at 11 nodes), the collocation scheme
+of collocation.py (default Radau IIA, 3 points), all intervals evaluated at once with `Function.map`; IPOPT (MUMPS)
 with tolerance 1e-5 (paper Section 4).  Decision variables are scaled to order one.
 The formulation "torque" replaces the muscles + NDI by joint torques as controls and
 Pinocchio's ABA forward dynamics (for the benchmark of the paper's claim that NDI
@@ -309,7 +309,7 @@ class FlightOCP:
         self.nlp = {"x": ws, "p": ps, "f": Js, "g": gs}
         self.length_fn = ca.Function("length", [w], [length])
         self.effort_fn = ca.Function("effort", [w], [effort])
-        self.smooth_fn = ca.Function("smooth", [w, p], [smooth])
+        self.smooth_fn = ca.Function("smooth", [w], [smooth])
         self.nw = w.numel()
 
     # ---- guesses ---------------------------------------------------------------------
@@ -363,13 +363,12 @@ class FlightOCP:
         x0 = np.asarray(x0, float)
         if x0.shape != (self.nx,):
             raise ValueError(f"x0 must have {self.nx} entries for formulation {self.settings.formulation}")
-        p = np.concatenate([x0, np.asarray(wind, float)])
         t_build = time.perf_counter()
         solver = self.solver()
         cb = self._progress
         cb.start(progress, should_stop)
         t0 = time.perf_counter()
-        sol = solver(x0=w0, p=p,
+        sol = solver(x0=w0, p=np.concatenate([x0, np.asarray(wind, float)]),
                      lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
         wall = time.perf_counter() - t0
         st = solver.stats()
@@ -381,7 +380,7 @@ class FlightOCP:
         stats = {"status": st.get("return_status", "unknown"), "success": bool(st.get("success", False)),
                  "iterations": int(st.get("iter_count", len(cb.log))), "solve_time_s": wall,
                  "objective": float(sol["f"]), "length_term": float(self.length_fn(w)),
-                 "effort": float(self.effort_fn(w)), "smoothness": float(self.smooth_fn(w, p)),
+                 "effort": float(self.effort_fn(w)), "smoothness": float(self.smooth_fn(w)),
                  "n_variables": self.nw, "n_constraints": self.g.numel(),
                  "formulation": self.settings.formulation, "scheme": self.settings.scheme, "nodes": N,
                  "build_time_s": t0 - t_build,

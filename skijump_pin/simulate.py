@@ -46,15 +46,14 @@ class Simulator:
         tau, dt = ca.SX.sym("tau"), ca.SX.sym("dt")
         u = p[:nu] + tau * (p[nu:2 * nu] - p[:nu])  # linear over the step
         xdot = self.f(x, u, p[2 * nu:])[0]
-        # Time-scaled ODE on [0, 1] (tau = time / dt) so one integrator serves every step.
-        dae = {"x": ca.vertcat(x, tau), "p": ca.vertcat(p, dt), "ode": ca.vertcat(dt * xdot, 1)}
+        # Time-scaled ODE on tau in [0, 1] so one integrator serves every step length.
+        dae = {"t": tau, "x": x, "p": ca.vertcat(p, dt), "ode": dt * xdot}
         self.step = ca.integrator("step", "cvodes", dae, 0.0, 1.0, {"abstol": tol, "reltol": tol})
         self.gaps = flight.contact_gaps(model, hill)
         self.measure = flight.measure_x(model)
 
     def _advance(self, x, ua, ub, wind, dt):
-        xf = self.step(x0=np.append(x, 0.0), p=np.concatenate([ua, ub, wind, [dt]]))["xf"]
-        return xf.full().ravel()[:-1]
+        return self.step(x0=x, p=np.concatenate([ua, ub, wind, [dt]]))["xf"].full().ravel()
 
     def _gap(self, x):
         return float(np.min(self.gaps(x[:flight.NQ]).full()))
@@ -72,12 +71,16 @@ class Simulator:
         t_grid, U = np.asarray(t_grid, float), np.atleast_2d(np.asarray(U, float))
         if interpolation not in ("previous", "linear"):
             raise ValueError(f"interpolation must be 'previous' or 'linear', got {interpolation!r}")
+        # Intervals with their own controls; after the last one its end value is held.
+        n_seg = len(U) if interpolation == "previous" else len(U) - 1
         if interpolation == "linear" and len(U) != len(t_grid):
             raise ValueError(f"linear controls need one row per grid time: {len(U)} rows, {len(t_grid)} times")
+        if interpolation == "previous" and len(U) >= len(t_grid):
+            raise ValueError(f"held controls need fewer rows than grid times: {len(U)} rows, {len(t_grid)} times")
         wind = np.asarray(wind, float)
 
         def u_at(t, k):  # control at time t within interval k
-            if interpolation == "previous" or k + 1 >= len(t_grid):
+            if interpolation == "previous" or k >= n_seg:
                 return U[min(k, len(U) - 1)]
             s = np.clip((t - t_grid[k]) / (t_grid[k + 1] - t_grid[k]), 0.0, 1.0)
             return (1 - s) * U[k] + s * U[k + 1]
@@ -88,11 +91,10 @@ class Simulator:
         ts, xs, us = [T0], [x.copy()], [U[0]]
         t, k = T0, 0
         t_end = T0 + t_max
-        n_seg = len(U) if interpolation == "previous" else len(U) - 1  # intervals with own controls
         while t < t_end - 1e-12:
-            while k + 1 <= n_seg and k + 1 < len(t_grid) and t >= t_grid[k + 1] - 1e-12:
+            while k < n_seg and t >= t_grid[k + 1] - 1e-12:
                 k += 1
-            seg_end = t_grid[k + 1] if k + 1 < len(t_grid) and k < n_seg else t_end
+            seg_end = t_grid[k + 1] if k < n_seg else t_end
             seg_end = min(seg_end, t_end)
             h = min(max_step, seg_end - t)
             ua = u_at(t, k)

@@ -80,3 +80,5 @@ def test_linear_controls_follow_the_ramp_not_the_grid(model):
     assert np.allclose(b.u[-1], u1)  # the last value is held after the grid
     with pytest.raises(ValueError, match="one row per grid time"):
         sim.run(x0, t5, U5[:-1], interpolation="linear")
+    with pytest.raises(ValueError, match="fewer rows than grid times"):
+        sim.run(x0, t5, U5, interpolation="previous")
