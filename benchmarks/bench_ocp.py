@@ -2,9 +2,12 @@
 
 Run by hand: .venv/bin/python benchmarks/bench_ocp.py [--nodes 101] [--repeats 1]
 Variants: the NDI formulation as built (radau3, L-BFGS Hessian with history 6 from 26
-nodes on), each other collocation scheme, the longer L-BFGS history 30, the exact Hessian, CasADi code
-generation (jit) of the NLP functions, and the torque-driven formulation (Pinocchio ABA
-forward dynamics, joint torques as controls, no muscles/NDI).
+nodes on), each other collocation scheme, two collocation intervals per control interval
+(substeps 2), the longer L-BFGS history 30, the exact Hessian, CasADi code generation
+(jit) of the NLP functions, and the torque-driven formulation (Pinocchio ABA forward
+dynamics, joint torques as controls, no muscles/NDI).  The last column is the replay
+error of the NDI solutions: the landing of the optimised excitations integrated open
+loop, minus the optimised landing.
 
 Every variant runs the main job's pipeline: a 26-node solve of the same variant from the
 forward-simulated guess (the initial posture held by the muscles), then the fine grid
@@ -18,17 +21,16 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
-from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
 from skijump_pin import flight
 from skijump_pin.hill import get_hill
-from skijump_pin.jobs import COARSE_NODES, forward_guess
+from skijump_pin.jobs import COARSE_NODES, coarse_settings, forward_guess
 from skijump_pin.model import load_model
 from skijump_pin.ocp import TORQUE_SCALE, FlightOCP, OcpSettings
-from skijump_pin.simulate import default_initial_x
+from skijump_pin.simulate import T0, Simulator, default_initial_x
 
 OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -37,6 +39,13 @@ def torque_guess(model, t, X, U):
     """The simulated NDI motion with the joint torques the NDI law applied along it."""
     out = flight.dynamics(model).map(len(t))(X.T, U.T, ca.DM.zeros(2, len(t)))
     return t, X[:, :14], np.asarray(out[1]).T / TORQUE_SCALE
+
+
+def replay_error(sim, sol):
+    """Replayed minus optimised landing [m]: the optimised excitations, piecewise linear as
+    optimised, integrated open loop from the optimised initial state (CVODES, 1e-9)."""
+    s = sim.run(sol.X[0], T0 + sol.t, sol.U, t_max=sol.T + 1.0, interpolation="linear")
+    return s.jump_length - sol.stats["length_term"] if s.landed else float("nan")
 
 
 def main():
@@ -49,11 +58,14 @@ def main():
     model, hill = load_model(), get_hill("okurayama")
     x0, u0 = default_initial_x()
     t, X, U, T = forward_guess(model, hill, x0, u0, (0.0, 0.0))
+    sim = Simulator(model, hill)
     base = dict(nodes=args.nodes, print_level=0, max_iter=args.max_iter, time_limit_s=3600.0)
     variants = {
         "ndi radau3 (default)": OcpSettings(**base),
+        "ndi radau5": OcpSettings(scheme="radau5", **base),
         "ndi legendre3": OcpSettings(scheme="legendre3", **base),
         "ndi trapezoidal": OcpSettings(scheme="trapezoidal", **base),
+        "ndi radau3 substeps 2": OcpSettings(substeps=2, **base),
         "ndi radau3 L-BFGS hist 30": OcpSettings(lbfgs_history=30, **base),
         "ndi radau3 exact Hessian": OcpSettings(hessian="exact", **base),
         "ndi radau3 jit (codegen)": OcpSettings(jit=True, **base),
@@ -68,7 +80,7 @@ def main():
     problems = {}
     for name, s in variants.items():
         t0 = time.perf_counter()
-        fine, coarse = FlightOCP(model, hill, s), FlightOCP(model, hill, replace(s, nodes=COARSE_NODES))
+        fine, coarse = FlightOCP(model, hill, s), FlightOCP(model, hill, coarse_settings(s))
         fine.solver(), coarse.solver()
         problems[name] = (coarse, fine, time.perf_counter() - t0)
         print(f"built {name} in {problems[name][2]:.1f} s", flush=True)
@@ -80,13 +92,14 @@ def main():
             start = (c.t, c.X, c.U, c.T) if c.stats["status"] in OK else guess
             f = fine.solve(fine.pack(*start), x_init)
             rows[name].append((c.stats["solve_time_s"], c.stats["iterations"], f.stats["solve_time_s"],
-                               f.stats["iterations"], f.stats["status"], f.stats["length_term"]))
+                               f.stats["iterations"], f.stats["status"], f.stats["length_term"],
+                               replay_error(sim, f) if fine.ndi else float("nan")))
             print(f"{name}: coarse {rows[name][-1][0]:.1f} s / {rows[name][-1][1]} it, fine "
                   f"{rows[name][-1][2]:.1f} s / {rows[name][-1][3]} it, {f.stats['status']}", flush=True)
     print(f"\nflight OCP, {args.nodes} nodes after a {COARSE_NODES}-node start, median of {args.repeats} "
           "(build time excluded)")
     head = (f"{'variant':<26} {'build s':>8} {'coarse s':>9} {'it':>5} {'fine s':>8} {'it':>5} {'s/it':>6} "
-            f"{'total s':>8} {'ratio':>6} {'length m':>9}  status")
+            f"{'total s':>8} {'ratio':>6} {'length m':>9} {'replay m':>9}  status")
     print(head)
     med = {k: statistics.median(r[0] + r[2] for r in rs) for k, rs in rows.items()}
     ref = med.get("ndi radau3 (default)")
@@ -94,7 +107,7 @@ def main():
         m = [statistics.median(r[i] for r in rs) for i in range(4)]
         ratio = f"{med[name] / ref:6.2f}" if ref else "     -"
         print(f"{name:<26} {problems[name][2]:8.1f} {m[0]:9.1f} {m[1]:5.0f} {m[2]:8.1f} {m[3]:5.0f} "
-              f"{m[2] / max(m[3], 1):6.2f} {med[name]:8.1f} {ratio} {rs[-1][5]:9.2f}  {rs[-1][4]}")
+              f"{m[2] / max(m[3], 1):6.2f} {med[name]:8.1f} {ratio} {rs[-1][5]:9.2f} {rs[-1][6]:+9.2f}  {rs[-1][4]}")
 
 
 if __name__ == "__main__":

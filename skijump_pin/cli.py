@@ -7,6 +7,7 @@ import json
 import sys
 
 from .anthropometry import Anthropometry
+from .request import DEFAULT_SUBSTEPS
 
 
 def _jumper_args(p: argparse.ArgumentParser) -> None:
@@ -33,7 +34,7 @@ def cmd_model(args) -> int:
 def _request(args):
     from .request import parse_request
 
-    settings = {"nodes": args.nodes, "scheme": args.scheme, "max_iter": args.max_iter}
+    settings = {"nodes": args.nodes, "scheme": args.scheme, "substeps": args.substeps, "max_iter": args.max_iter}
     weights = {k: w for k, w in (("length", args.w_length), ("effort", args.w_effort),
                                                     ("smooth", args.w_smooth)) if w is not None}
     if weights:
@@ -93,7 +94,9 @@ def _job_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--wind-u", type=float, default=0.0, help="wind along the hill x axis, m/s (> 0 tailwind)")
     p.add_argument("--wind-w", type=float, default=0.0, help="vertical wind, m/s (> 0 up)")
     p.add_argument("--nodes", type=int, default=101, help="collocation points (default 101, the paper's)")
-    p.add_argument("--scheme", default="radau3", help="radau3 (default), legendre3 or trapezoidal")
+    p.add_argument("--scheme", default="radau3", help="radau3 (default), radau5, legendre3 or trapezoidal")
+    p.add_argument("--substeps", type=int, default=DEFAULT_SUBSTEPS,
+                   help=f"collocation intervals per control interval (default {DEFAULT_SUBSTEPS})")
     p.add_argument("--w-length", type=float, default=None, help="weight of the jump length (default 1)")
     p.add_argument("--w-effort", type=float, default=None, help="weight of the control effort (default 1)")
     p.add_argument("--w-smooth", type=float, default=None,

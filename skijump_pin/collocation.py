@@ -8,6 +8,7 @@ state at the interval's end is  sum_r D[r] X_r.
 Schemes offered (name: points, order):
   radau3      Radau IIA, 3 points, order 5; stiffly accurate (L-stable), so the fast
               muscle activation dynamics (15 ms) need no tiny steps.  The default.
+  radau5      Radau IIA, 5 points, order 9: for fast manoeuvres on a coarse grid.
   legendre3   Gauss-Legendre, 3 points, order 6; A-stable but not L-stable.
   trapezoidal the trapezoidal rule (1 interior unknown-free stage), order 2, cheapest;
               X_{k+1} - X_k = h/2 (f_k + f_{k+1}).
@@ -19,7 +20,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-SCHEMES = ("radau3", "legendre3", "trapezoidal")
+SCHEMES = ("radau3", "radau5", "legendre3", "trapezoidal")
 
 
 @dataclass(frozen=True)
@@ -40,7 +41,7 @@ def scheme(name: str) -> Scheme:
         raise ValueError(f"scheme must be one of {', '.join(SCHEMES)}, got {name!r}")
     if name == "trapezoidal":
         return Scheme(name, np.array([]), np.zeros((1, 0)), np.array([1.0]), np.array([0.5]))
-    d = 3
+    d = int(name[-1])
     kind = "radau" if name.startswith("radau") else "legendre"
     tau = np.array(ca.collocation_points(d, kind))
     pts = np.concatenate([[0.0], tau])

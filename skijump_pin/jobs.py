@@ -47,11 +47,17 @@ def ocp_settings(s: Settings, **extra) -> OcpSettings:
     """OcpSettings from a request's settings; library callers may override any field."""
     w = {k: (getattr(s.weights, k) if getattr(s.weights, k) is not None else v)
          for k, v in DEFAULT_WEIGHTS.items()}
-    fields = dict(nodes=s.nodes, scheme=s.scheme, w_length=float(w["length"]),
+    fields = dict(nodes=s.nodes, scheme=s.scheme, substeps=s.substeps, w_length=float(w["length"]),
                   w_effort=float(w["effort"]), w_smooth=float(w["smooth"]), time_limit_s=float(s.time_limit_s),
                   max_iter=int(s.max_iter))
     fields.update(extra)
     return OcpSettings(**fields)
+
+
+def coarse_settings(settings: OcpSettings) -> OcpSettings:
+    """The first stage of the mesh continuation: COARSE_NODES nodes, one collocation
+    interval each (from the simulated guess, 26 x 2 took 665 iterations, 26 x 1 ~180)."""
+    return replace(settings, nodes=COARSE_NODES, substeps=1)
 
 
 def forward_guess(model, hill, x0, u0, wind):
@@ -82,10 +88,10 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
                  warm_start.excitations, float(warm_start.t[-1] - warm_start.t[0]))
     else:
         guess = forward_guess(model, hill, x0, u0, wind)
-        if settings.nodes > COARSE_NODES:
+        if settings.nodes * settings.substeps > COARSE_NODES:
             # Mesh continuation: the coarse problem turns the (poor) simulated guess into
             # a near-optimal one cheaply; the fine grid starts from its interpolation.
-            coarse = _ocp(request.jumper, request.hill, replace(settings, nodes=COARSE_NODES))
+            coarse = _ocp(request.jumper, request.hill, coarse_settings(settings))
             csol = coarse.solve(coarse.pack(*guess), x0, wind, report, should_stop)
             if csol.stats["success"] or csol.stats["status"] == "Solved_To_Acceptable_Level":
                 guess = (csol.t, csol.X, csol.U, csol.T)
@@ -124,7 +130,8 @@ def make_result(model, hill, request: JumpRequest, settings: OcpSettings, sol: O
         landing_angle_deg=lm["landing_angle_deg"], landing_point=lm["landing_point"],
         hill=hill.data.name, jumper={"mass": a.mass, "height": a.height, "ski_length": a.ski_length},
         wind={"u": float(wind[0]), "w": float(wind[1])},
-        settings={"nodes": settings.nodes, "scheme": settings.scheme, "formulation": settings.formulation,
+        settings={"nodes": settings.nodes, "scheme": settings.scheme, "substeps": settings.substeps,
+                  "formulation": settings.formulation,
                   "weights": {"length": settings.w_length, "effort": settings.w_effort,
                               "smooth": settings.w_smooth},
                   "tol": settings.tol, "initial": dict(request.settings.initial)},

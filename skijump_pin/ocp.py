@@ -1,20 +1,22 @@
 """The optimal control problem of the flight, Piprek et al. 2018 Eq. (6), by direct collocation.
 
-    min  -w_L * length(x_f) / 100 + w_E * (1/T) int_0^T |u|^2 dt
+    min  -w_L * length(x_f) / 100 + w_E * (1/T) int_0^T |a_n|^2 dt
          + w_S * (tau^2/T) int_0^T |du/dt|^2 dt          tau = 0.1 s
     s.t. x' = f(x, u)                      NDI closed loop (flight.py)
-         x(0) = x0                         Eq. (7) (initial_state.py) + muscles at rest
-         ski points above the hill         path, every node
+         x(0) = x0 for the body and the reference models (Eq. 7, initial_state.py);
+                the muscles steady at u(0) (_initial_muscles_steady)
+         ski points above the hill         path, every state node
          ski angle of attack in the data's range, joints in their ranges (bounds)
          ski tail on the landing profile,  at the free final time T,
          descending at >= 0.5 m/s
+    a_n: muscle activations in the excitations' units (_activation_effort); the torque
+    formulation's effort is that of its controls.
 
-Transcription: `nodes` mesh points linearly spaced in time (101 in the paper), controls
-piecewise linear between the nodes (continuous after t0: a jump between intervals would
-start an activation transient inside an interval that the collocation polynomial cannot
-follow; at t0 they may step from the take-off hold, as a fixed start would force a ramp
-over the whole first interval: 51 instead of 99 m at 11 nodes), the collocation scheme
-of collocation.py (default Radau IIA, 3 points), all intervals evaluated at once with `Function.map`; IPOPT (MUMPS)
+Transcription: `nodes` control nodes linearly spaced in time (101 in the paper), the
+excitations piecewise linear between them (continuous: a jump would start an activation
+transient inside an interval that the collocation polynomial cannot follow); each control
+interval holds `substeps` collocation intervals of the scheme of collocation.py (default
+one, Radau IIA with 3 points), all evaluated at once with `Function.map`; IPOPT (MUMPS)
 with tolerance 1e-5 (paper Section 4).  Decision variables are scaled to order one.
 The formulation "torque" replaces the muscles + NDI by joint torques as controls and
 Pinocchio's ABA forward dynamics (for the benchmark of the paper's claim that NDI
@@ -41,6 +43,7 @@ BODY_ALPHA_MAX_DEG = 60.0
 LANDING_SINK_MIN = 0.5  # m/s: least vertical speed of the ski tail onto the slope at landing
 SMOOTH_TAU = 0.1  # s: time scale of the excitation-rate penalty (activation ~15-60 ms)
 NODES_RANGE = (11, 301)
+SUBSTEPS_MAX = 4
 TIME_RANGE = (0.5, 8.0)  # s, bounds on the free flight duration after t0
 
 
@@ -48,6 +51,11 @@ TIME_RANGE = (0.5, 8.0)  # s, bounds on the free flight duration after t0
 class OcpSettings:
     nodes: int = 101  # paper Section 4
     scheme: str = "radau3"
+    # Collocation intervals per control interval: the state mesh is `substeps` times finer
+    # than the excitations' nodes.  Replay accuracy is set by the state mesh (the muscle
+    # model's concentric/eccentric and tendon switches are crossed inside intervals in
+    # the first half second, and the pitch-unstable flight amplifies those defects).
+    substeps: int = 1
     w_length: float = 1.0
     w_effort: float = 1.0
     w_smooth: float = 0.01  # excitation-rate penalty (see _build); 0 = off
@@ -74,6 +82,8 @@ class OcpSettings:
         lo, hi = NODES_RANGE
         if isinstance(self.nodes, bool) or not isinstance(self.nodes, int) or not lo <= self.nodes <= hi:
             raise ValueError(f"nodes must be an integer in {lo}..{hi}, got {self.nodes!r}")
+        if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or not 1 <= self.substeps <= SUBSTEPS_MAX:
+            raise ValueError(f"substeps must be an integer in 1..{SUBSTEPS_MAX}, got {self.substeps!r}")
         if self.scheme not in SCHEMES:
             raise ValueError(f"scheme must be one of {', '.join(SCHEMES)}, got {self.scheme!r}")
         for name in ("w_length", "w_effort", "w_smooth"):
@@ -211,65 +221,128 @@ class FlightOCP:
                 lo[b + 5], hi[b + 5] = 0.3 * jp.antagonist.l_opt, 2.0 * jp.antagonist.l_opt
         return lo, hi
 
+    @staticmethod
+    def _initial_muscles_steady(eq, f, X, U, x0, wind, iscale):
+        """x(0): the body (q, v) and the reference models (r, r_dot) as given by x0; the
+        muscles steady with the excitations they have at t0: activation at its target,
+        a = a_min + (1 - a_min) u(0) (so da/dt = 0), and the fibres at rest, dl_CE/dt = 0.
+
+        Eq. (7) fixes only the body.  Holding the take-off posture's activations instead
+        (x0's muscle states) and letting u(0) step away from them starts a 15 ms
+        activation transient in the first 40 ms interval that no collocation polynomial
+        follows: measured on the 101-node default, that one interval's defect (2.4e-3
+        rad/s in pitch rate) moved the replayed landing by 1.6 of its 2.7 m."""
+        fixed = list(range(2 * flight.NQ))
+        for j, jp in enumerate(muscles.DEFAULT_JOINTS):
+            b = 2 * flight.NQ + muscles.MUSCLE_STATES_PER_JOINT * j
+            fixed += [b, b + 1]
+            for k in (0, 1):  # activation = excitation target
+                eq(X[b + 2 + k, 0] - muscles.excitation_to_target(U[2 * j + k, 0], jp.a_min))
+        eq((X[fixed, 0] - x0[fixed]) * iscale[fixed])
+        xdot0 = f(X[:, 0], U[:, 0], wind)
+        lce = [2 * flight.NQ + muscles.MUSCLE_STATES_PER_JOINT * j + 4 + k for j in range(4) for k in (0, 1)]
+        eq(xdot0[lce])
+
+    @staticmethod
+    def _activation_effort(sch, X, Z, h):
+        """int_0^T sum over muscles of a_n^2 dt, a_n = (a - a_min)/(1 - a_min) the activation
+        in the excitations' units (a_n = u when steady), by the scheme's quadrature.
+
+        The paper's controls are the muscle activations (Section 4) and its effort is
+        theirs.  An effort on the excitations instead rewards chatter: activation rises in
+        15 ms and decays in 60 ms (De Groote et al. 2016), so a pulsed excitation holds
+        the same mean activation for less int u^2 (measured with activation_rhs:
+        triangular pulses to 0.4 every 80 ms hold a = 0.20 for int u^2 = 0.027 per s;
+        a constant u holds it for 0.040).  The optimum then swung the shoulder
+        excitations by 0.4 between neighbouring nodes, faster than the collocation
+        resolves, and replays missed the landing by 3 m.  With the effort on a, a
+        constant activation is optimal (Jensen) and the chatter has nothing to gain."""
+        rows = []
+        for j, jp in enumerate(muscles.DEFAULT_JOINTS):
+            b = 2 * flight.NQ + muscles.MUSCLE_STATES_PER_JOINT * j
+            rows.append((b + 2, jp.a_min)), rows.append((b + 3, jp.a_min))
+
+        def sq(Xm):  # sum of a_n^2 over the muscles, per column
+            return sum(((Xm[i, :] - a0) / (1 - a0))**2 for i, a0 in rows)
+
+        K = X.shape[1] - 1
+        if not Z:  # trapezoidal
+            return h * ca.sum2(sq(X[:, :K]) + sq(X[:, 1:])) / 2
+        total = sch.B[0] * sq(X[:, :K])
+        for j, z in enumerate(Z):
+            total = total + sch.B[j + 1] * sq(z)
+        return h * ca.sum2(total)
+
     def _build(self):
         s = self.settings
         sch = scheme(s.scheme)
-        N, K, d = s.nodes, s.nodes - 1, sch.d
+        # N control nodes (K intervals, excitations linear over each); every control
+        # interval holds `substeps` collocation intervals: Ns state nodes, Kf intervals.
+        N, K, d, m = s.nodes, s.nodes - 1, sch.d, s.substeps
+        Kf, Ns = K * m, K * m + 1
         nx, nu = self.nx, self.nu
         f = self._dynamics()
         scale = ca.DM(self._scales())
         iscale = ca.DM(1.0 / self._scales())
         T = ca.MX.sym("T")
-        Xs = ca.MX.sym("X", nx, N)
-        Zs = [ca.MX.sym(f"Z{j}", nx, K) for j in range(d)]
-        U = ca.MX.sym("U", nu, N)  # at the nodes; linear in between
+        Xs = ca.MX.sym("X", nx, Ns)
+        Zs = [ca.MX.sym(f"Z{j}", nx, Kf) for j in range(d)]
+        U = ca.MX.sym("U", nu, N)  # at the control nodes; linear in between
         p = ca.MX.sym("p", nx + 2)  # parameters: initial state, wind (u, w)
         x0, wind = p[:nx], p[nx:]
-        windK = ca.repmat(wind, 1, K)
-        h = T / K
+        windK = ca.repmat(wind, 1, Kf)
+        H, h = T / K, T / Kf  # control and collocation interval
+        A = ca.DM(control_interpolation(N, m))
+        Ua, Ub = U @ A[:, :Kf], U @ A[:, 1:]  # excitations at the start and end of each collocation interval
         X = ca.diag(scale) @ Xs
         Z = [ca.diag(scale) @ z for z in Zs]
-        fmap = f.map(K, "serial")
+        fmap = f.map(Kf, "serial")
         g, lbg, ubg = [], [], []
 
         def eq(expr):
             g.append(ca.vec(expr))
             lbg.append(np.zeros(expr.numel())), ubg.append(np.zeros(expr.numel()))
 
-        Xk, Xk1 = X[:, :K], X[:, 1:]
+        Xk, Xk1 = X[:, :Kf], X[:, 1:]
         Uk, Uk1 = U[:, :K], U[:, 1:]
         if s.scheme == "trapezoidal":
-            fk, fk1 = fmap(Xk, Uk, windK), fmap(Xk1, Uk1, windK)
+            fk, fk1 = fmap(Xk, Ua, windK), fmap(Xk1, Ub, windK)
             eq(ca.diag(iscale) @ (Xk1 - Xk - h / 2 * (fk + fk1)))
         else:
             for j in range(d):
                 xp = sch.C[0, j] * Xk
                 for r in range(d):
                     xp = xp + sch.C[r + 1, j] * Z[r]
-                uj = (1 - sch.tau[j]) * Uk + sch.tau[j] * Uk1
+                uj = (1 - sch.tau[j]) * Ua + sch.tau[j] * Ub
                 eq(ca.diag(iscale) @ (xp - h * fmap(Z[j], uj, windK)))
             xend = sch.D[0] * Xk
             for r in range(d):
                 xend = xend + sch.D[r + 1] * Z[r]
             eq(ca.diag(iscale) @ (Xk1 - xend))
-        quad = ca.sum1(ca.sum2(Uk**2 + Uk * Uk1 + Uk1**2)) * h / 3  # exact for linear u
-        eq((X[:, 0] - x0) * iscale)
+        if self.ndi:
+            quad = self._activation_effort(sch, X, Z, h)
+        else:
+            quad = ca.sum1(ca.sum2(Uk**2 + Uk * Uk1 + Uk1**2)) * H / 3  # exact for linear u
+        if self.ndi:
+            self._initial_muscles_steady(eq, f, X, U, x0, wind, iscale)
+        else:
+            eq((X[:, 0] - x0) * iscale)
 
         # Path constraints at the nodes: ski points above the hill, ski angle of attack.
         gaps = flight.contact_gaps(self.model, self.hill)
         q, v, ws = ca.SX.sym("q", 7), ca.SX.sym("v", 7), ca.SX.sym("wind", 2)
         alpha = aerodynamics.aero_function(self.model)(q, v, ws)[2]
         path = ca.Function("path", [q, v, ws], [ca.vertcat(gaps(q), alpha)])
-        P = path.map(N)(X[:7, :], X[7:14, :], ca.repmat(wind, 1, N))
+        P = path.map(Ns)(X[:7, :], X[7:14, :], ca.repmat(wind, 1, Ns))
         g.append(ca.vec(P[:3, 1:]))
-        lbg.append(np.zeros(3 * K)), ubg.append(np.full(3 * K, np.inf))
+        lbg.append(np.zeros(3 * Kf)), ubg.append(np.full(3 * Kf, np.inf))
         # Angles of attack: the skis' within the range of the calibration data; every
         # body's with the air on its ventral side and below 60 deg (the plate model was
         # calibrated with body parts at 10-55 deg: extrapolate, but not to flow on the back).
         a_lo, a_hi = (math.radians(a) for a in ALPHA_RANGE_DEG)
         g.append(ca.vec(P[3:, 1:]))
-        lo_b = np.tile(np.array([0, 0, 0, a_lo, a_lo]), K)
-        hi_b = np.tile(np.array([math.radians(BODY_ALPHA_MAX_DEG)] * 3 + [a_hi, a_hi]), K)
+        lo_b = np.tile(np.array([0, 0, 0, a_lo, a_lo]), Kf)
+        hi_b = np.tile(np.array([math.radians(BODY_ALPHA_MAX_DEG)] * 3 + [a_hi, a_hi]), Kf)
         lbg.append(lo_b), ubg.append(hi_b)
         # Landing: the ski tail (the lowest ski point in flight) touches the profile,
         # descending onto it.  A grazing touch (zero sink rate) is what the optimum
@@ -277,27 +350,27 @@ class FlightOCP:
         # nodes, which makes the landing point (and the length) arbitrarily sensitive
         # to height; replays from late nodes then landed 1-5 m away.
         tail = flight.CONTACT_FRAMES.index("ski_left_tail")
-        eq(P[tail, N - 1])
-        sink = flight.contact_gap_rates(self.model, self.hill)(X[:7, N - 1], X[7:14, N - 1])[tail]
+        eq(P[tail, Ns - 1])
+        sink = flight.contact_gap_rates(self.model, self.hill)(X[:7, Ns - 1], X[7:14, Ns - 1])[tail]
         g.append(sink), lbg.append([-np.inf]), ubg.append([-LANDING_SINK_MIN])
 
-        length = self.hill.length(flight.measure_x(self.model)(X[:7, N - 1]))
+        length = self.hill.length(flight.measure_x(self.model)(X[:7, Ns - 1]))
         effort = quad / T
         # Excitation rate, (tau^2/T) int |du/dt|^2 dt (exact for linear u).  Redundant
         # agonist/antagonist pairs leave the excitations free to swing at little cost in
         # length; the rate penalty makes the optimum smooth and unique.
-        smooth = SMOOTH_TAU**2 * ca.sum1(ca.sum2((Uk1 - Uk)**2)) / h / T
+        smooth = SMOOTH_TAU**2 * ca.sum1(ca.sum2((Uk1 - Uk)**2)) / H / T
         J = -s.w_length * length / LENGTH_SCALE + s.w_effort * effort + s.w_smooth * smooth
 
         w = ca.vertcat(T, ca.vec(Xs), *[ca.vec(z) for z in Zs], ca.vec(U))
-        self._layout = (N, K, d)
+        self._layout = (N, K, d, m)
         self._unpack = ca.Function("unpack", [w], [T, X, ca.horzcat(*Z) if Z else ca.MX(nx, 0), U])
         lo, hi = self._bounds()
         ulo, uhi = (0.0, 1.0) if self.ndi else (-5.0, 5.0)
-        self.lbw = np.concatenate([[TIME_RANGE[0]], np.tile(lo / self._scales(), N),
-                                   np.tile(lo / self._scales(), d * K), np.full(nu * N, ulo)])
-        self.ubw = np.concatenate([[TIME_RANGE[1]], np.tile(hi / self._scales(), N),
-                                   np.tile(hi / self._scales(), d * K), np.full(nu * N, uhi)])
+        self.lbw = np.concatenate([[TIME_RANGE[0]], np.tile(lo / self._scales(), Ns),
+                                   np.tile(lo / self._scales(), d * Kf), np.full(nu * N, ulo)])
+        self.ubw = np.concatenate([[TIME_RANGE[1]], np.tile(hi / self._scales(), Ns),
+                                   np.tile(hi / self._scales(), d * Kf), np.full(nu * N, uhi)])
         self.g = ca.vertcat(*g)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         # Expanded to SX: CasADi's SX Jacobians and Hessians of the whole (block-sparse)
@@ -315,15 +388,15 @@ class FlightOCP:
     # ---- guesses ---------------------------------------------------------------------
     def pack(self, t, X, U, T) -> np.ndarray:
         """Decision vector from a trajectory (t from 0, X (n, nx), U (n or 1, nu))."""
-        N, K, d = self._layout
+        N, K, d, m = self._layout
         sch = scheme(self.settings.scheme)
         t = np.asarray(t, float) - t[0]
-        tn = np.linspace(0, T, N)
-        Xi = np.column_stack([np.interp(tn, t * T / t[-1], X[:, i]) for i in range(self.nx)])
-        h = T / K
+        tn, ts = np.linspace(0, T, N), np.linspace(0, T, K * m + 1)
+        Xi = np.column_stack([np.interp(ts, t * T / t[-1], X[:, i]) for i in range(self.nx)])
+        h = T / (K * m)
         Zi = []
         for tau in sch.tau:
-            tc = tn[:K] + tau * h
+            tc = ts[:-1] + tau * h
             Zi.append(np.column_stack([np.interp(tc, t * T / t[-1], X[:, i]) for i in range(self.nx)]))
         # U: samples at the times t; one row: constant.
         U = np.atleast_2d(np.asarray(U, float))
@@ -375,7 +448,8 @@ class FlightOCP:
         w = np.asarray(sol["x"]).ravel()
         T, X, _, U = (np.asarray(a) for a in self._unpack(w))
         T = float(np.asarray(T).ravel()[0])
-        N = self.settings.nodes
+        N, K, _, m = self._layout
+        U = U @ control_interpolation(N, m)  # on the state nodes (exact: linear)
         s = self.settings
         stats = {"status": st.get("return_status", "unknown"), "success": bool(st.get("success", False)),
                  "iterations": int(st.get("iter_count", len(cb.log))), "solve_time_s": wall,
@@ -383,13 +457,27 @@ class FlightOCP:
                  "effort": float(self.effort_fn(w)), "smoothness": float(self.smooth_fn(w)),
                  "n_variables": self.nw, "n_constraints": self.g.numel(),
                  "formulation": self.settings.formulation, "scheme": self.settings.scheme, "nodes": N,
+                 "substeps": m,
                  "build_time_s": t0 - t_build,
                  "t_proc_total_s": float(st.get("t_proc_total", float("nan"))) if "t_proc_total" in st else None}
-        return OcpSolution(np.linspace(0, T, N), X.T, U.T, T, stats, cb.log)
+        return OcpSolution(np.linspace(0, T, K * m + 1), X.T, U.T, T, stats, cb.log)
 
     def solution_vector(self, sol: OcpSolution) -> np.ndarray:
         """Decision vector of an earlier solution (for warm starts on this grid)."""
         return self.pack(sol.t, sol.X, sol.U, sol.T)
+
+
+def control_interpolation(N: int, m: int) -> np.ndarray:
+    """(N, (N-1) m + 1) matrix A: excitations at N control nodes times A are their
+    piecewise-linear values at the state nodes, m per control interval."""
+    Ns = (N - 1) * m + 1
+    A = np.zeros((N, Ns))
+    for i in range(Ns):
+        k, r = divmod(i, m)
+        A[k, i] = 1.0 - r / m
+        if r:
+            A[k + 1, i] = r / m
+    return A
 
 
 def settings_dict(s: OcpSettings) -> dict:

@@ -15,7 +15,7 @@ The request (JSON object; all lengths in m, masses in kg, speeds in m/s)::
                                          # HillData fields as an object {"K": 120, ...}
       "wind":     {"u": 0.0, "w": 0.0},  # optional, default no wind
       "settings": {                      # optional
-          "nodes": 101, "scheme": "radau3",
+          "nodes": 101, "scheme": "radau3", "substeps": 1,
           "weights": {"length": 1.0, "effort": 0.01, "smooth": 0.01},   # each optional (solver default)
           "initial": {"torso_pitch_deg": 20},           # overrides of the paper's Eq. 7
           "time_limit_s": 300, "max_iter": 1000
@@ -49,9 +49,11 @@ __all__ = [
 ]
 
 MAX_PAYLOAD_BYTES = 64 * 1024
-SCHEMES = ("radau3", "legendre3", "trapezoidal")
+SCHEMES = ("radau3", "radau5", "legendre3", "trapezoidal")
 NODES_RANGE = (11, 301)
 DEFAULT_NODES = 101  # the paper: 101 linearly spaced points
+SUBSTEPS_RANGE = (1, 4)  # collocation intervals per control interval (= ocp.SUBSTEPS_MAX)
+DEFAULT_SUBSTEPS = 1
 WIND_RANGE = (-5.0, 5.0)  # m/s, each component
 TIME_LIMIT_RANGE = (1.0, 600.0)  # s
 DEFAULT_TIME_LIMIT = 300.0
@@ -96,6 +98,7 @@ class Weights:
 class Settings:
     nodes: int = DEFAULT_NODES
     scheme: str = "radau3"
+    substeps: int = DEFAULT_SUBSTEPS
     weights: Weights = field(default_factory=Weights)
     initial: Mapping[str, float] = field(default_factory=lambda: types.MappingProxyType({}))
     time_limit_s: float = DEFAULT_TIME_LIMIT
@@ -130,7 +133,7 @@ class JumpRequest:
             "hill": hill,
             "wind": {"u": float(self.wind.u), "w": float(self.wind.w)},
             "settings": {
-                "nodes": s.nodes, "scheme": s.scheme,
+                "nodes": s.nodes, "scheme": s.scheme, "substeps": s.substeps,
                 "weights": {k: v for k, v in (("length", s.weights.length), ("effort", s.weights.effort),
                                                        ("smooth", s.weights.smooth))
                             if v is not None},
@@ -289,7 +292,7 @@ def _parse_hill(v):
 
 
 def _parse_settings(v) -> Settings:
-    v = _obj(v, "settings", {"nodes", "scheme", "weights", "initial", "time_limit_s", "max_iter"})
+    v = _obj(v, "settings", {"nodes", "scheme", "substeps", "weights", "initial", "time_limit_s", "max_iter"})
     kw = {}
     if "nodes" in v:
         kw["nodes"] = _num(v["nodes"], "settings.nodes", *NODES_RANGE, integer=True)
@@ -297,6 +300,8 @@ def _parse_settings(v) -> Settings:
         if v["scheme"] not in SCHEMES:
             raise RequestError("settings.scheme", f"must be one of {', '.join(SCHEMES)}, got {v['scheme']!r:.80}")
         kw["scheme"] = v["scheme"]
+    if "substeps" in v:
+        kw["substeps"] = _num(v["substeps"], "settings.substeps", *SUBSTEPS_RANGE, integer=True)
     if "weights" in v:
         w = _obj(v["weights"], "settings.weights", {"length", "effort", "smooth"})
         kw["weights"] = Weights(**{k: _num(x, f"settings.weights.{k}", 0.0, WEIGHT_MAX) for k, x in w.items()})

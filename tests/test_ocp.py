@@ -12,7 +12,7 @@ from skijump_pin import flight
 from skijump_pin.collocation import SCHEMES, scheme
 from skijump_pin.hill import get_hill
 from skijump_pin.jobs import _model, default_request, optimise, write_outputs
-from skijump_pin.ocp import OcpSettings
+from skijump_pin.ocp import OcpSettings, control_interpolation
 from skijump_pin.request import RequestError, Settings, Wind, parse_request
 from skijump_pin.results import Result
 from skijump_pin.simulate import T0, Simulator
@@ -37,6 +37,26 @@ def test_collocation_schemes_integrate_polynomials(name):
         x = pts ** (k + 1) / (k + 1)
         assert np.allclose(x @ s.C, pts[1:] ** k, atol=1e-12)
         assert x @ s.D == pytest.approx(1.0 / (k + 1))
+
+
+def test_control_interpolation_is_piecewise_linear():
+    A = control_interpolation(4, 3)  # 4 control nodes, 3 collocation intervals each
+    U = np.array([[0.0, 1.0, 0.5, 0.2]])
+    assert A.shape == (4, 10)
+    assert np.allclose(U @ A, np.interp(np.linspace(0, 3, 10), np.arange(4), U[0]))
+    assert np.array_equal(control_interpolation(5, 1), np.eye(5))
+
+
+def test_substeps_refine_the_state_mesh_under_linear_controls():
+    r = optimise(default_request(settings=Settings(nodes=11, substeps=2)), print_level=0)
+    assert r.solver["status"] in OK and r.solver["substeps"] == 2
+    assert len(r.t) == 21 and np.allclose(np.diff(r.t), r.t[1] - r.t[0])
+    # The excitations are still linear over each of the 10 control intervals.
+    U = r.excitations
+    assert np.allclose(U[1::2], 0.5 * (U[:-1:2] + U[2::2]), atol=1e-9)
+    # The muscles start steady with the first excitations (activation at its target).
+    a0 = r.muscle_states[0].reshape(4, 6)[:, 2:4].ravel()
+    assert np.allclose(a0, 0.01 + 0.99 * U[0], atol=1e-7)
 
 
 def test_fast_problem_solves_and_lands_plausibly(calm):
@@ -79,10 +99,10 @@ def default_result():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="open-loop replay through the pitch-unstable flight drifts: measured "
-                   "108.0 m replayed vs 110.7 m optimised at 101 nodes, while replays from t >= 1.5 s "
-                   "land within 5 cm: collocation defects of ~1e-3 rad/s in pitch rate during the "
-                   "first second grow e-fold every ~0.5 s")
+@pytest.mark.xfail(strict=False, reason="at the 1 m edge: measured 116.65 m replayed vs 115.65 m optimised "
+                   "at 101 nodes (201 nodes: 0.24 m); the muscles cross their force-velocity and tendon "
+                   "switches inside the 40 ms intervals of the first half second, and the pitch-unstable "
+                   "flight amplifies those defects")
 def test_replayed_controls_reproduce_the_trajectory(model, default_result):
     # The optimised excitations of the default (101-node) problem, piecewise linear as
     # optimised, replayed open loop through the simulator (CVODES, 1e-9).

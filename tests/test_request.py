@@ -24,6 +24,12 @@ def test_weights_round_trip():
     assert parse_request(r.to_dict()) == r
 
 
+def test_substeps_round_trip_and_change_the_hash():
+    r = parse_request({**GOOD, "settings": {"substeps": 2}})
+    assert r.settings.substeps == 2 and parse_request(r.to_dict()) == r
+    assert parse_request(GOOD).settings.substeps == 1 and r.hash != parse_request(GOOD).hash
+
+
 def test_hash_ignores_request_id_and_formatting():
     a = parse_request({**GOOD, "request_id": "a"})
     b = parse_request(json.dumps({"hill": "OKURAYAMA", "jumper": {"height": 1.84, "mass": 70.0}, "request_id": "b"}))
@@ -45,6 +51,8 @@ def test_hill_data_dict():
     ({**GOOD, "settings": {"nodes": 302}}, "settings.nodes", "11..301"),
     ({**GOOD, "settings": {"nodes": True}}, "settings.nodes", "integer"),
     ({**GOOD, "settings": {"scheme": "rk4"}}, "settings.scheme", "radau3"),
+    ({**GOOD, "settings": {"substeps": 5}}, "settings.substeps", "1..4"),
+    ({**GOOD, "settings": {"substeps": 1.5}}, "settings.substeps", "integer"),
     ({**GOOD, "settings": {"weights": {"smooth": -0.1}}}, "settings.weights.smooth", "0..1000"),
     ({**GOOD, "settings": {"weights": {"rate": 1}}}, "settings.weights.rate", "allowed keys"),
     ({**GOOD, "settings": {"time_limit_s": 0.5}}, "settings.time_limit_s", "1..600"),
@@ -61,3 +69,12 @@ def test_rejections_name_the_field(bad, field, text):
         parse_request(bad)
     assert ei.value.field == field and text in ei.value.message
     assert ei.value.to_dict()["field"] == field
+
+
+def test_request_limits_match_the_solver():
+    # request.py stays import-light (no CasADi); its copies of the solver's limits must agree.
+    from skijump_pin import collocation, ocp, request
+    assert request.SCHEMES == collocation.SCHEMES
+    assert request.NODES_RANGE == ocp.NODES_RANGE
+    assert request.SUBSTEPS_RANGE == (1, ocp.SUBSTEPS_MAX)
+    assert request.DEFAULT_SUBSTEPS == ocp.OcpSettings().substeps
