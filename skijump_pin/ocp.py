@@ -248,8 +248,8 @@ class FlightOCP:
         """int_0^T sum over muscles of a_n^2 dt, a_n = (a - a_min)/(1 - a_min) the activation
         in the excitations' units (a_n = u when steady), by the scheme's quadrature.
 
-        The paper's controls are the muscle activations (Section 4) and its effort is
-        theirs.  An effort on the excitations instead rewards chatter: activation rises in
+        The paper's controls are the muscle activations (its Section 4, after Eq. 5) and
+        its effort is theirs.  An effort on the excitations instead rewards chatter: activation rises in
         15 ms and decays in 60 ms (De Groote et al. 2016), so a pulsed excitation holds
         the same mean activation for less int u^2 (measured with activation_rhs:
         triangular pulses to 0.4 every 80 ms hold a = 0.20 for int u^2 = 0.027 per s;
@@ -321,11 +321,9 @@ class FlightOCP:
             eq(ca.diag(iscale) @ (Xk1 - xend))
         if self.ndi:
             quad = self._activation_effort(sch, X, Z, h)
-        else:
-            quad = ca.sum1(ca.sum2(Uk**2 + Uk * Uk1 + Uk1**2)) * H / 3  # exact for linear u
-        if self.ndi:
             self._initial_muscles_steady(eq, f, X, U, x0, wind, iscale)
         else:
+            quad = ca.sum1(ca.sum2(Uk**2 + Uk * Uk1 + Uk1**2)) * H / 3  # exact for linear u
             eq((X[:, 0] - x0) * iscale)
 
         # Path constraints at the nodes: ski points above the hill, ski angle of attack.
