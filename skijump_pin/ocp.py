@@ -211,7 +211,7 @@ class FlightOCP:
         lo[7:14], hi[7:14] = -60.0, 60.0  # m/s, rad/s: generous, keeps IPOPT off wild steps
         if self.ndi:
             for j, jp in enumerate(joints):
-                b = 14 + 6 * j
+                b = _muscle_row(j, "r")
                 lo[b], hi[b] = jp.range_min, jp.range_max  # reference angle
                 if j == 3:
                     hi[b] = min(hi[b], math.radians(V_MAX_DEG))
@@ -222,7 +222,7 @@ class FlightOCP:
         return lo, hi
 
     @staticmethod
-    def _initial_muscles_steady(eq, f, X, U, x0, wind, iscale):
+    def _initial_muscles_steady(eq, X, U, x0, iscale):
         """x(0): the body (q, v) and the reference models (r, r_dot) as given by x0; the
         muscles steady with the excitations they have at t0: activation at its target,
         a = a_min + (1 - a_min) u(0) (so da/dt = 0), and the fibres at rest, dl_CE/dt = 0.
@@ -232,16 +232,17 @@ class FlightOCP:
         activation transient in the first 40 ms interval that no collocation polynomial
         follows: measured on the 101-node default, that one interval's defect (2.4e-3
         rad/s in pitch rate) moved the replayed landing by 1.6 of its 2.7 m."""
+        joints = muscles.DEFAULT_JOINTS
         fixed = list(range(2 * flight.NQ))
-        for j, jp in enumerate(muscles.DEFAULT_JOINTS):
-            b = 2 * flight.NQ + muscles.MUSCLE_STATES_PER_JOINT * j
-            fixed += [b, b + 1]
-            for k in (0, 1):  # activation = excitation target
-                eq(X[b + 2 + k, 0] - muscles.excitation_to_target(U[2 * j + k, 0], jp.a_min))
+        for j, jp in enumerate(joints):
+            fixed += [_muscle_row(j, "r"), _muscle_row(j, "r_dot")]
+            for k, a in enumerate(("a_ag", "a_ant")):  # activation = excitation target
+                eq(X[_muscle_row(j, a), 0] - muscles.excitation_to_target(U[2 * j + k, 0], jp.a_min))
         eq((X[fixed, 0] - x0[fixed]) * iscale[fixed])
-        xdot0 = f(X[:, 0], U[:, 0], wind)
-        lce = [2 * flight.NQ + muscles.MUSCLE_STATES_PER_JOINT * j + 4 + k for j in range(4) for k in (0, 1)]
-        eq(xdot0[lce])
+        # Fibre rates from the muscle models alone (they do not depend on the body).
+        mdot0 = muscles.reference_function(joints)(X[2 * flight.NQ:, 0], U[:, 0])[0]
+        fibres = [_muscle_row(j, n) - 2 * flight.NQ for j in range(len(joints)) for n in ("l_CE_ag", "l_CE_ant")]
+        eq(mdot0[fibres])
 
     @staticmethod
     def _activation_effort(sch, X, Z, h):
@@ -257,21 +258,16 @@ class FlightOCP:
         excitations by 0.4 between neighbouring nodes, faster than the collocation
         resolves, and replays missed the landing by 3 m.  With the effort on a, a
         constant activation is optimal (Jensen) and the chatter has nothing to gain."""
-        rows = []
-        for j, jp in enumerate(muscles.DEFAULT_JOINTS):
-            b = 2 * flight.NQ + muscles.MUSCLE_STATES_PER_JOINT * j
-            rows.append((b + 2, jp.a_min)), rows.append((b + 3, jp.a_min))
+        rows = [(_muscle_row(j, a), jp.a_min) for j, jp in enumerate(muscles.DEFAULT_JOINTS)
+                for a in ("a_ag", "a_ant")]
 
         def sq(Xm):  # sum of a_n^2 over the muscles, per column
             return sum(((Xm[i, :] - a0) / (1 - a0))**2 for i, a0 in rows)
 
-        K = X.shape[1] - 1
         if not Z:  # trapezoidal
-            return h * ca.sum2(sq(X[:, :K]) + sq(X[:, 1:])) / 2
-        total = sch.B[0] * sq(X[:, :K])
-        for j, z in enumerate(Z):
-            total = total + sch.B[j + 1] * sq(z)
-        return h * ca.sum2(total)
+            return h * ca.sum2(sq(X[:, :-1]) + sq(X[:, 1:])) / 2
+        # Collocation quadrature: the weights of the interval's start are 0 (Scheme.B).
+        return h * ca.sum2(sum(sch.B[j + 1] * sq(z) for j, z in enumerate(Z)))
 
     def _build(self):
         s = self.settings
@@ -292,7 +288,8 @@ class FlightOCP:
         x0, wind = p[:nx], p[nx:]
         windK = ca.repmat(wind, 1, Kf)
         H, h = T / K, T / Kf  # control and collocation interval
-        A = ca.DM(control_interpolation(N, m))
+        self._interp = control_interpolation(N, m)
+        A = ca.DM(self._interp)
         Ua, Ub = U @ A[:, :Kf], U @ A[:, 1:]  # excitations at the start and end of each collocation interval
         X = ca.diag(scale) @ Xs
         Z = [ca.diag(scale) @ z for z in Zs]
@@ -321,7 +318,7 @@ class FlightOCP:
             eq(ca.diag(iscale) @ (Xk1 - xend))
         if self.ndi:
             quad = self._activation_effort(sch, X, Z, h)
-            self._initial_muscles_steady(eq, f, X, U, x0, wind, iscale)
+            self._initial_muscles_steady(eq, X, U, x0, iscale)
         else:
             quad = ca.sum1(ca.sum2(Uk**2 + Uk * Uk1 + Uk1**2)) * H / 3  # exact for linear u
             eq((X[:, 0] - x0) * iscale)
@@ -447,7 +444,7 @@ class FlightOCP:
         T, X, _, U = (np.asarray(a) for a in self._unpack(w))
         T = float(np.asarray(T).ravel()[0])
         N, K, _, m = self._layout
-        U = U @ control_interpolation(N, m)  # on the state nodes (exact: linear)
+        U = U @ self._interp  # on the state nodes (exact: linear)
         s = self.settings
         stats = {"status": st.get("return_status", "unknown"), "success": bool(st.get("success", False)),
                  "iterations": int(st.get("iter_count", len(cb.log))), "solve_time_s": wall,
@@ -463,6 +460,11 @@ class FlightOCP:
     def solution_vector(self, sol: OcpSolution) -> np.ndarray:
         """Decision vector of an earlier solution (for warm starts on this grid)."""
         return self.pack(sol.t, sol.X, sol.U, sol.T)
+
+
+def _muscle_row(j: int, name: str) -> int:
+    """Row in x of muscle state `name` (muscles.STATE_NAMES) of controlled joint j."""
+    return 2 * flight.NQ + muscles.MUSCLE_STATES_PER_JOINT * j + muscles.STATE_NAMES.index(name)
 
 
 def control_interpolation(N: int, m: int) -> np.ndarray:
