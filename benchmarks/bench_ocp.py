@@ -2,7 +2,8 @@
 
 Run by hand: .venv/bin/python benchmarks/bench_ocp.py [--nodes 101] [--repeats 1]
 Variants: the NDI formulation as built (radau3, L-BFGS Hessian with history 6 from 26
-nodes on), each other collocation scheme, two collocation intervals per control interval
+nodes on, MUMPS with METIS ordering), the same with a cold fine stage and with MUMPS's
+automatic ordering, each other collocation scheme, two collocation intervals per control interval
 (substeps 2), the longer L-BFGS history 30, the exact Hessian, CasADi code generation
 (jit) of the NLP functions, and the torque-driven formulation (Pinocchio ABA forward
 dynamics, joint torques as controls, no muscles/NDI).  The last column is the replay
@@ -11,7 +12,8 @@ loop, minus the optimised landing.
 
 Every variant runs the main job's pipeline: a 26-node solve of the same variant from the
 forward-simulated guess (the initial posture held by the muscles), then the fine grid
-from its interpolation.  The torque-driven guess is the same simulated motion with the
+from its interpolation, warm-started (ocp.START_OPTIONS; the variant "cold fine
+stage" uses IPOPT's default start there, as before).  The torque-driven guess is the same simulated motion with the
 joint torques the NDI law applied along it, so both formulations start from one
 physical trajectory.  Problems are built (and for jit compiled) before the timer starts.
 Medians over repeats, interleaved so load changes hit all variants alike.
@@ -62,6 +64,8 @@ def main():
     base = dict(nodes=args.nodes, print_level=0, max_iter=args.max_iter, time_limit_s=3600.0)
     variants = {
         "ndi radau3 (default)": OcpSettings(**base),
+        "ndi radau3 cold fine stage": OcpSettings(**base),
+        "ndi radau3 MUMPS auto order": OcpSettings(mumps_pivot_order=7, **base),
         "ndi radau5": OcpSettings(scheme="radau5", **base),
         "ndi legendre3": OcpSettings(scheme="legendre3", **base),
         "ndi trapezoidal": OcpSettings(scheme="trapezoidal", **base),
@@ -74,6 +78,8 @@ def main():
         # with weight 1 it stops in a local optimum near the guess (measured ~48 m).
         "torque ABA w_effort 0.01": OcpSettings(formulation="torque", w_effort=0.01, **base),
     }
+    # The main job starts the fine grid warm (ocp.START_OPTIONS) from the coarse optimum.
+    cold_fine = {"ndi radau3 cold fine stage"}
     if args.only:
         keep = set(args.only.split(","))
         variants = {k: v for k, v in variants.items() if k in keep}
@@ -81,7 +87,7 @@ def main():
     for name, s in variants.items():
         t0 = time.perf_counter()
         fine, coarse = FlightOCP(model, hill, s), FlightOCP(model, hill, coarse_settings(s))
-        fine.solver(), coarse.solver()
+        fine.solver("cold" if name in cold_fine else "warm"), coarse.solver()
         problems[name] = (coarse, fine, time.perf_counter() - t0)
         print(f"built {name} in {problems[name][2]:.1f} s", flush=True)
     rows = {k: [] for k in variants}
@@ -90,7 +96,8 @@ def main():
             guess, x_init = ((t, X, U, T), x0) if fine.ndi else (torque_guess(model, t, X, U) + (T,), x0[:14])
             c = coarse.solve(coarse.pack(*guess), x_init)
             start = (c.t, c.X, c.U, c.T) if c.stats["status"] in OK else guess
-            f = fine.solve(fine.pack(*start), x_init)
+            warm = c.stats["status"] in OK and name not in cold_fine
+            f = fine.solve(fine.pack(*start), x_init, start="warm" if warm else "cold")
             rows[name].append((c.stats["solve_time_s"], c.stats["iterations"], f.stats["solve_time_s"],
                                f.stats["iterations"], f.stats["status"], f.stats["length_term"],
                                replay_error(sim, f) if fine.ndi else float("nan")))

@@ -60,7 +60,8 @@ def cmd_optimise(args) -> int:
     quiet = args.json or args.quiet
     if not 1 <= args.time_limit <= 3600:
         raise ValueError(f"--time-limit must be in 1..3600 s, got {args.time_limit}")
-    result = optimise(req, print_level=0 if quiet else 5, time_limit_s=args.time_limit)
+    warm = _load_result(args.warm_start, "--warm-start") if args.warm_start else None
+    result = optimise(req, print_level=0 if quiet else 5, time_limit_s=args.time_limit, warm_start=warm)
     files = write_outputs(result, Path(args.out), _model(req.jumper), get_hill(req.hill))
     summary = result.summary()
     summary["files"] = {k: str(Path(args.out) / v) for k, v in files.items()}
@@ -71,6 +72,17 @@ def cmd_optimise(args) -> int:
         print(summary_table(result))
         print(f"files in {args.out}: " + ", ".join(sorted(files.values())))
     return 0 if result.solver.get("success") else 1
+
+
+def _load_result(folder: str, option: str):
+    """An earlier result folder (summary.json + timeseries.csv), or a ValueError naming option."""
+    from .results import SUMMARY_FILE, TIMESERIES_FILE, Result
+
+    try:
+        return Result.load(folder)
+    except (OSError, ValueError, KeyError, TypeError, IndexError) as e:
+        raise ValueError(f"{option}: {folder} is not a result folder ({SUMMARY_FILE} and "
+                         f"{TIMESERIES_FILE} of an earlier optimise): {type(e).__name__}: {e}") from None
 
 
 def cmd_simulate(args) -> int:
@@ -120,6 +132,8 @@ def main(argv=None) -> int:
     _job_args(po)
     po.add_argument("--out", default="results/default", help="output folder (default results/default)")
     po.add_argument("--quiet", action="store_true", help="no IPOPT output")
+    po.add_argument("--warm-start", default=None, metavar="DIR",
+                    help="start from the result in DIR (an earlier --out folder) instead of a simulation")
     po.set_defaults(func=cmd_optimise)
     ps = sub.add_parser("simulate", help="forward-simulate a jump with the initial posture held")
     _job_args(ps)

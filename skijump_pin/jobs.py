@@ -83,20 +83,22 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
         if progress is not None:
             progress(entry)
 
+    ocp = _ocp(request.jumper, request.hill, settings)
+    start = "cold"
     if warm_start is not None:
         guess = (warm_start.t - warm_start.t[0], _state_matrix(warm_start),
                  warm_start.excitations, float(warm_start.t[-1] - warm_start.t[0]))
+        start = "resume" if ocp.on_grid(guess[0], guess[3]) else "warm"
     else:
         guess = forward_guess(model, hill, x0, u0, wind)
         if settings.nodes * settings.substeps > COARSE_NODES:
             # Mesh continuation: the coarse problem turns the (poor) simulated guess into
             # a near-optimal one cheaply; the fine grid starts from its interpolation.
             coarse = _ocp(request.jumper, request.hill, coarse_settings(settings))
-            csol = coarse.solve(coarse.pack(*guess), x0, wind, report, should_stop)
+            csol = coarse.solve(coarse.pack(*guess, wind=wind), x0, wind, report, should_stop)
             if csol.stats["success"] or csol.stats["status"] == "Solved_To_Acceptable_Level":
-                guess = (csol.t, csol.X, csol.U, csol.T)
-    ocp = _ocp(request.jumper, request.hill, settings)
-    sol = ocp.solve(ocp.pack(*guess), x0, wind, report, should_stop)
+                guess, start = (csol.t, csol.X, csol.U, csol.T), "warm"
+    sol = ocp.solve(ocp.pack(*guess, wind=wind), x0, wind, report, should_stop, start=start)
     sol.stats["total_time_s"] = time.perf_counter() - t_start
     return make_result(model, hill, request, settings, sol, iterations)
 

@@ -45,7 +45,21 @@ SMOOTH_TAU = 0.1  # s: time scale of the excitation-rate penalty (activation ~15
 NODES_RANGE = (11, 301)
 SUBSTEPS_MAX = 4
 TIME_RANGE = (0.5, 8.0)  # s, bounds on the free flight duration after t0
-
+# IPOPT options by the kind of start.  IPOPT's defaults (mu_init 0.1, bound_push and
+# bound_frac 1e-2; with the L-BFGS Hessian the adaptive barrier update) first move a
+# near-optimal guess away from its active bounds and back.
+#   warm:   from the optimum of a nearby problem on another grid (the coarse stage of the
+#           main job): the 101-node stage took 97 iterations instead of 236 (bench_ocp).
+#   resume: from an optimum on this problem's grid (an earlier result of the request):
+#           the monotone barrier update from mu 1e-6; an earlier 21-node optimum
+#           re-converged in 34 iterations (99 cold; 136 with the warm options, whose
+#           adaptive update raised mu to 0.8 at the third iteration).
+START_OPTIONS = {
+    "cold": {},
+    "warm": {"ipopt.mu_init": 1e-4, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6},
+    "resume": {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-6,
+               "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6},
+}
 
 @dataclass(frozen=True)
 class OcpSettings:
@@ -77,6 +91,12 @@ class OcpSettings:
     # converge slowly on large grids; this ends with Solved_To_Acceptable_Level then.
     acceptable_tol: float = 1e-4
     linear_solver: str = "mumps"
+    # MUMPS fill-reducing ordering (IPOPT's mumps_pivot_order): 5 = METIS; 7 = MUMPS's
+    # automatic choice.  The factorisations and back-solves are most of an iteration's
+    # time (IPOPT's timing statistics: 0.25 of 0.36 s at 101 nodes); with METIS the 26-node
+    # default from the simulated guess took 13.9 s against 24.8 s with the automatic
+    # choice (188 and 205 iterations), and AMD (0) or QAMD (6) were 3.5x slower per iteration.
+    mumps_pivot_order: int = 5
 
     def __post_init__(self):
         lo, hi = NODES_RANGE
@@ -102,6 +122,9 @@ class OcpSettings:
             raise ValueError(f"hessian must be 'exact' or 'limited-memory', got {self.hessian!r}")
         if self.formulation not in ("ndi", "torque"):
             raise ValueError(f"formulation must be 'ndi' or 'torque', got {self.formulation!r}")
+        mp = self.mumps_pivot_order
+        if isinstance(mp, bool) or not isinstance(mp, int) or not 0 <= mp <= 7:
+            raise ValueError(f"mumps_pivot_order must be an integer in 0..7, got {self.mumps_pivot_order!r}")
         h = self.lbfgs_history
         if h is not None and (isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= 100):
             raise ValueError(f"lbfgs_history must be an integer in 1..100 or None, got {h!r}")
@@ -180,7 +203,8 @@ class FlightOCP:
         self.ndi = settings.formulation == "ndi"
         self.nx = flight.NX if self.ndi else 2 * flight.NQ
         self.nu = flight.NU if self.ndi else 4
-        self._solver = None
+        self._solvers = {}
+        self._stages = None
         self._build()
 
     # ---- dynamics of the chosen formulation -----------------------------------------
@@ -381,34 +405,87 @@ class FlightOCP:
         self.nw = w.numel()
 
     # ---- guesses ---------------------------------------------------------------------
-    def pack(self, t, X, U, T) -> np.ndarray:
-        """Decision vector from a trajectory (t from 0, X (n, nx), U (n or 1, nu))."""
+    def pack(self, t, X, U, T, wind=(0.0, 0.0)) -> np.ndarray:
+        """Decision vector from a trajectory (t from 0, X (n, nx), U (n or 1, nu)),
+        interpolated linearly; on this problem's own state grid (an earlier result of
+        it) the collocation points are recovered from its states (consistent_stages)."""
         N, K, d, m = self._layout
         sch = scheme(self.settings.scheme)
         t = np.asarray(t, float) - t[0]
         tn, ts = np.linspace(0, T, N), np.linspace(0, T, K * m + 1)
         Xi = np.column_stack([np.interp(ts, t * T / t[-1], X[:, i]) for i in range(self.nx)])
         h = T / (K * m)
-        Zi = []
-        for tau in sch.tau:
-            tc = ts[:-1] + tau * h
-            Zi.append(np.column_stack([np.interp(tc, t * T / t[-1], X[:, i]) for i in range(self.nx)]))
         # U: samples at the times t; one row: constant.
         U = np.atleast_2d(np.asarray(U, float))
         tu = t[:len(U)] * T / t[-1]
         Ui = np.column_stack([np.interp(tn, tu, U[:, i]) for i in range(self.nu)])
+        Zi = [np.column_stack([np.interp(ts[:-1] + tau * h, t * T / t[-1], X[:, i]) for i in range(self.nx)])
+              for tau in sch.tau]
+        if d and self.on_grid(t, T):
+            Zi = self.consistent_stages(np.clip(Xi, *self._bounds()), (Ui.T @ self._interp).T, h, wind, Zi)
         sc = self._scales()
         parts = [[T], (Xi / sc).ravel()] + [(z / sc).ravel() for z in Zi] + [Ui.ravel()]
         w = np.concatenate(parts)
         return np.clip(w, self.lbw, self.ubw)
 
+    def on_grid(self, t, T) -> bool:
+        """Are the times t (from 0, ending at T) this problem's state nodes?"""
+        N, K, d, m = self._layout
+        t = np.asarray(t, float)
+        return len(t) == K * m + 1 and np.allclose(t - t[0], np.linspace(0, T, K * m + 1), atol=1e-9)
+
+    def consistent_stages(self, Xs, Us, h, wind, Z0) -> list:
+        """Collocation points that satisfy the scheme's stage equations from each interval's
+        start state Xs[k] under the excitations Us (at the state nodes): one implicit
+        Runge-Kutta step per interval (Newton from Z0, the interpolated guess), kept where
+        it lowers the stage residual.  On an earlier optimum's grid this recovers its
+        collocation points (defects 1e-13, 3e-8 from the CSV's digits), which a result's
+        files do not store; interpolated, they had scaled defects up to 4.4 in the
+        shoulder rates of a 21-node optimum.  (From the coarse grid's optimum the fine
+        grid starts better interpolated: 97 against 246 iterations at 101 nodes.)"""
+        solve, G = self._stage_functions()
+        nx, K = self.nx, len(Xs) - 1
+        par = np.vstack([Xs[:-1].T, Us[:-1].T, Us[1:].T, np.full((1, K), h),
+                         np.tile(np.asarray(wind, float), (K, 1)).T])
+        z0 = np.vstack([z.T for z in Z0])
+        z = np.asarray(solve.map(K)(z0, par))
+        r0 = np.linalg.norm(np.asarray(G.map(K)(z0, par)), axis=0)
+        r1 = np.linalg.norm(np.asarray(G.map(K)(z, par)), axis=0)
+        z = np.where(np.isfinite(r1) & (r1 < r0), z, z0)
+        return [z[j * nx:(j + 1) * nx].T for j in range(len(Z0))]
+
+    def _stage_functions(self):
+        """(Newton solver, residual) of one interval's stage equations, sum_r C[r, j] x_r =
+        h f(x_j, u_j) (collocation.py), scaled as in the NLP; built once."""
+        if self._stages is None:
+            sch, nx, nu = scheme(self.settings.scheme), self.nx, self.nu
+            f = self._dynamics()
+            z, par = ca.SX.sym("z", nx, sch.d), ca.SX.sym("par", nx + 2 * nu + 3)
+            xk, ua, ub = par[:nx], par[nx:nx + nu], par[nx + nu:nx + 2 * nu]
+            h, wind = par[nx + 2 * nu], par[nx + 2 * nu + 1:]
+            iscale = ca.DM(1.0 / self._scales())
+            res = []
+            for j in range(sch.d):
+                xp = sch.C[0, j] * xk + sum(sch.C[r + 1, j] * z[:, r] for r in range(sch.d))
+                uj = (1 - sch.tau[j]) * ua + sch.tau[j] * ub
+                res.append((xp - h * f(z[:, j], uj, wind)) * iscale)
+            G = ca.Function("stage_residual", [ca.vec(z), par], [ca.vertcat(*res)])
+            solve = ca.rootfinder("stages", "newton", G, {"error_on_fail": False, "max_iter": 20})
+            self._stages = (solve, G)
+        return self._stages
+
     # ---- solve -----------------------------------------------------------------------
-    def solver(self) -> ca.Function:
-        """The IPOPT solver (built once: CasADi derives the NLP's Jacobian here)."""
-        if self._solver is None:
-            self._progress = _Progress(self.nw, self.g.numel(), self.lbg, self.ubg)
-            self._solver = ca.nlpsol("flight_ocp", "ipopt", self.nlp, self._options(self._progress))
-        return self._solver
+    def solver(self, start: str = "cold") -> ca.Function:
+        """The IPOPT solver for a start of START_OPTIONS (each built once, on first use:
+        CasADi derives the NLP's Jacobian here)."""
+        if start not in START_OPTIONS:
+            raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
+        if start not in self._solvers:
+            if not self._solvers:
+                self._progress = _Progress(self.nw, self.g.numel(), self.lbg, self.ubg)
+            opts = {**self._options(self._progress), **START_OPTIONS[start]}
+            self._solvers[start] = ca.nlpsol("flight_ocp", "ipopt", self.nlp, opts)
+        return self._solvers[start]
 
     def _options(self, cb) -> dict:
         s = self.settings
@@ -420,19 +497,22 @@ class FlightOCP:
                 "ipopt.acceptable_tol": s.acceptable_tol, "ipopt.acceptable_iter": 15,
                 "ipopt.acceptable_constr_viol_tol": 1e-6,
                 "error_on_fail": False}
+        if s.linear_solver == "mumps":
+            opts["ipopt.mumps_pivot_order"] = s.mumps_pivot_order
         if s.print_level == 0:
             opts["ipopt.sb"] = "yes"
         if s.jit:
             opts.update({"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}})
         return opts
 
-    def solve(self, w0, x0, wind=(0.0, 0.0), progress=None, should_stop=None) -> OcpSolution:
-        """Solve from the guess w0 (see pack) for initial state x0 and wind (u, w)."""
+    def solve(self, w0, x0, wind=(0.0, 0.0), progress=None, should_stop=None, start="cold") -> OcpSolution:
+        """Solve from the guess w0 (see pack) for initial state x0 and wind (u, w); start
+        says what w0 is (START_OPTIONS)."""
         x0 = np.asarray(x0, float)
         if x0.shape != (self.nx,):
             raise ValueError(f"x0 must have {self.nx} entries for formulation {self.settings.formulation}")
         t_build = time.perf_counter()
-        solver = self.solver()
+        solver = self.solver(start)
         cb = self._progress
         cb.start(progress, should_stop)
         t0 = time.perf_counter()
@@ -453,13 +533,13 @@ class FlightOCP:
                  "n_variables": self.nw, "n_constraints": self.g.numel(),
                  "formulation": self.settings.formulation, "scheme": self.settings.scheme, "nodes": N,
                  "substeps": m,
-                 "build_time_s": t0 - t_build,
+                 "start": start, "build_time_s": t0 - t_build,
                  "t_proc_total_s": float(st.get("t_proc_total", float("nan"))) if "t_proc_total" in st else None}
         return OcpSolution(np.linspace(0, T, K * m + 1), X.T, U.T, T, stats, cb.log)
 
-    def solution_vector(self, sol: OcpSolution) -> np.ndarray:
+    def solution_vector(self, sol: OcpSolution, wind=(0.0, 0.0)) -> np.ndarray:
         """Decision vector of an earlier solution (for warm starts on this grid)."""
-        return self.pack(sol.t, sol.X, sol.U, sol.T)
+        return self.pack(sol.t, sol.X, sol.U, sol.T, wind)
 
 
 def _muscle_row(j: int, name: str) -> int:

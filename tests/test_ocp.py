@@ -93,8 +93,9 @@ def test_second_half_replays_to_the_optimised_landing(model, calm):
 
 @pytest.fixture(scope="module")
 def default_result():
-    # The default case; it takes ~3 minutes here (26-node start ~20 s, then ~260 L-BFGS
-    # iterations on 101 nodes), so the wall-time limit is raised past a request's 600 s.
+    # The default case; it takes about a minute here (26-node start ~15 s, then ~100
+    # L-BFGS iterations on 101 nodes, warm), more on a loaded machine, so the wall-time
+    # limit is raised past a request's 600 s.
     return optimise(default_request(), print_level=0, time_limit_s=1800.0)
 
 
@@ -140,6 +141,27 @@ def test_results_round_trip_and_files(tmp_path, calm):
         text = str(store.summary()) if hasattr(store, "summary") else str(store)
         for entity in ("/world/hill", "/world/jumper", "/world/trajectory", "/plots", "/solver/log"):
             assert entity in text, entity
+
+
+def test_warm_start_from_an_earlier_result(tmp_path, calm):
+    # An earlier result, read back from its files, restarts the same problem at its
+    # optimum (its collocation points recovered from its states): IPOPT's resume options
+    # keep it there (few iterations, the same jump).
+    calm.save(tmp_path)
+    warm = optimise(default_request(settings=Settings(nodes=FAST)), print_level=0,
+                    warm_start=Result.load(tmp_path))
+    assert warm.solver["status"] in OK and warm.solver["start"] == "resume" and calm.solver["start"] == "cold"
+    assert warm.solver["iterations"] < calm.solver["iterations"] / 2
+    assert warm.jump_length == pytest.approx(calm.jump_length, abs=0.05)
+
+
+def test_cli_refuses_a_folder_without_a_result(tmp_path, capsys):
+    from skijump_pin.cli import main
+
+    assert main(["optimise", "--warm-start", str(tmp_path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "--warm-start" in err and "summary.json" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("settings, field", [
