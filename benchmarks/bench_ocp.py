@@ -96,8 +96,8 @@ def main():
             guess, x_init = ((t, X, U, T), x0) if fine.ndi else (torque_guess(model, t, X, U) + (T,), x0[:14])
             c = coarse.solve(coarse.pack(*guess), x_init)
             start = (c.t, c.X, c.U, c.T) if c.stats["status"] in OK else guess
-            warm = c.stats["status"] in OK and name not in cold_fine
-            f = fine.solve(fine.pack(*start), x_init, start="warm" if warm else "cold")
+            how = "warm" if c.stats["status"] in OK and name not in cold_fine else "cold"
+            f = fine.solve(fine.pack(*start), x_init, start=how)
             rows[name].append((c.stats["solve_time_s"], c.stats["iterations"], f.stats["solve_time_s"],
                                f.stats["iterations"], f.stats["status"], f.stats["length_term"],
                                replay_error(sim, f) if fine.ndi else float("nan")))

@@ -52,7 +52,7 @@ TIME_RANGE = (0.5, 8.0)  # s, bounds on the free flight duration after t0
 #           main job): the 101-node stage took 97 iterations instead of 236 (bench_ocp).
 #   resume: from an optimum on this problem's grid (an earlier result of the request):
 #           the monotone barrier update from mu 1e-6; an earlier 21-node optimum
-#           re-converged in 34 iterations (99 cold; 136 with the warm options, whose
+#           re-converged in 40 iterations (99 cold; 136 with the warm options, whose
 #           adaptive update raised mu to 0.8 at the third iteration).
 START_OPTIONS = {
     "cold": {},
@@ -124,7 +124,7 @@ class OcpSettings:
             raise ValueError(f"formulation must be 'ndi' or 'torque', got {self.formulation!r}")
         mp = self.mumps_pivot_order
         if isinstance(mp, bool) or not isinstance(mp, int) or not 0 <= mp <= 7:
-            raise ValueError(f"mumps_pivot_order must be an integer in 0..7, got {self.mumps_pivot_order!r}")
+            raise ValueError(f"mumps_pivot_order must be an integer in 0..7, got {mp!r}")
         h = self.lbfgs_history
         if h is not None and (isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= 100):
             raise ValueError(f"lbfgs_history must be an integer in 1..100 or None, got {h!r}")
@@ -330,12 +330,8 @@ class FlightOCP:
             fk, fk1 = fmap(Xk, Ua, windK), fmap(Xk1, Ub, windK)
             eq(ca.diag(iscale) @ (Xk1 - Xk - h / 2 * (fk + fk1)))
         else:
-            for j in range(d):
-                xp = sch.C[0, j] * Xk
-                for r in range(d):
-                    xp = xp + sch.C[r + 1, j] * Z[r]
-                uj = (1 - sch.tau[j]) * Ua + sch.tau[j] * Ub
-                eq(ca.diag(iscale) @ (xp - h * fmap(Z[j], uj, windK)))
+            for defect in _stage_defects(sch, fmap, Xk, Z, Ua, Ub, h, windK, iscale):
+                eq(defect)
             xend = sch.D[0] * Xk
             for r in range(d):
                 xend = xend + sch.D[r + 1] * Z[r]
@@ -455,20 +451,16 @@ class FlightOCP:
         return [z[j * nx:(j + 1) * nx].T for j in range(len(Z0))]
 
     def _stage_functions(self):
-        """(Newton solver, residual) of one interval's stage equations, sum_r C[r, j] x_r =
-        h f(x_j, u_j) (collocation.py), scaled as in the NLP; built once."""
+        """(Newton solver, residual) of one interval's stage equations (_stage_defects,
+        as in the NLP); built once."""
         if self._stages is None:
             sch, nx, nu = scheme(self.settings.scheme), self.nx, self.nu
             f = self._dynamics()
             z, par = ca.SX.sym("z", nx, sch.d), ca.SX.sym("par", nx + 2 * nu + 3)
             xk, ua, ub = par[:nx], par[nx:nx + nu], par[nx + nu:nx + 2 * nu]
             h, wind = par[nx + 2 * nu], par[nx + 2 * nu + 1:]
-            iscale = ca.DM(1.0 / self._scales())
-            res = []
-            for j in range(sch.d):
-                xp = sch.C[0, j] * xk + sum(sch.C[r + 1, j] * z[:, r] for r in range(sch.d))
-                uj = (1 - sch.tau[j]) * ua + sch.tau[j] * ub
-                res.append((xp - h * f(z[:, j], uj, wind)) * iscale)
+            res = _stage_defects(sch, f, xk, [z[:, r] for r in range(sch.d)], ua, ub, h, wind,
+                                 ca.DM(1.0 / self._scales()))
             G = ca.Function("stage_residual", [ca.vec(z), par], [ca.vertcat(*res)])
             solve = ca.rootfinder("stages", "newton", G, {"error_on_fail": False, "max_iter": 20})
             self._stages = (solve, G)
@@ -540,6 +532,20 @@ class FlightOCP:
     def solution_vector(self, sol: OcpSolution, wind=(0.0, 0.0)) -> np.ndarray:
         """Decision vector of an earlier solution (for warm starts on this grid)."""
         return self.pack(sol.t, sol.X, sol.U, sol.T, wind)
+
+
+def _stage_defects(sch, f, Xk, Z, Ua, Ub, h, wind, iscale) -> list:
+    """The scheme's stage equations, scaled: sum_r C[r, j] x_r - h f(x_j, u_j, wind) for
+    j = 1..d (collocation.py), the excitations linear from Ua to Ub over the interval.
+    Columns are intervals: f is the dynamics or their map."""
+    out = []
+    for j in range(sch.d):
+        xp = sch.C[0, j] * Xk
+        for r in range(sch.d):
+            xp = xp + sch.C[r + 1, j] * Z[r]
+        uj = (1 - sch.tau[j]) * Ua + sch.tau[j] * Ub
+        out.append(ca.diag(iscale) @ (xp - h * f(Z[j], uj, wind)))
+    return out
 
 
 def _muscle_row(j: int, name: str) -> int:
