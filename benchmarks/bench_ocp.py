@@ -87,7 +87,7 @@ def main():
     for name, s in variants.items():
         t0 = time.perf_counter()
         fine, coarse = FlightOCP(model, hill, s), FlightOCP(model, hill, coarse_settings(s))
-        fine.solver("cold" if name in cold_fine else "warm"), coarse.solver()
+        fine.solver("cold" if name in cold_fine else "warm"), coarse.solver()  # "resume" if on one grid
         problems[name] = (coarse, fine, time.perf_counter() - t0)
         print(f"built {name} in {problems[name][2]:.1f} s", flush=True)
     rows = {k: [] for k in variants}
@@ -95,9 +95,11 @@ def main():
         for name, (coarse, fine, _) in problems.items():
             guess, x_init = ((t, X, U, T), x0) if fine.ndi else (torque_guess(model, t, X, U) + (T,), x0[:14])
             c = coarse.solve(coarse.pack(*guess), x_init)
-            start = (c.t, c.X, c.U, c.T) if c.stats["status"] in OK else guess
-            how = "warm" if c.stats["status"] in OK and name not in cold_fine else "cold"
-            f = fine.solve(fine.pack(*start), x_init, start=how)
+            if c.stats["status"] in OK and name not in cold_fine:
+                w0, how = fine.warm(c.t, c.X, c.U, c.T)
+            else:
+                w0, how = fine.pack(*((c.t, c.X, c.U, c.T) if c.stats["status"] in OK else guess)), "cold"
+            f = fine.solve(w0, x_init, start=how)
             rows[name].append((c.stats["solve_time_s"], c.stats["iterations"], f.stats["solve_time_s"],
                                f.stats["iterations"], f.stats["status"], f.stats["length_term"],
                                replay_error(sim, f) if fine.ndi else float("nan")))

@@ -66,6 +66,8 @@ def cmd_request(args) -> int:
                 payload["settings"][k] = getattr(args, k)
         if args.request_id:
             payload["request_id"] = args.request_id
+        if args.warm_start:
+            payload["warm_start"] = args.warm_start
 
     def show(e):
         if args.json:
@@ -132,6 +134,8 @@ def add_cli(subparsers) -> None:
     pq.add_argument("--scheme", default=None)
     pq.add_argument("--time-limit-s", type=float, default=None)
     pq.add_argument("--request-id", default=None)
+    pq.add_argument("--warm-start", default=None, metavar="JOB_ID",
+                    help="start from this stored result (a job id from 'list') instead of a simulated guess")
     pq.add_argument("--user", default=None)
     pq.add_argument("--password", default=None)
     pq.add_argument("--timeout", type=float, default=None)

@@ -164,7 +164,8 @@ class Slot(threading.Thread):
         srv, w = self.server, self.worker
         out = srv.store.new_tmp(job.job_id)
         w.stop.clear()
-        w.conn.send(("job", job.job_id, job.req.to_dict(include_id=False), str(out)))
+        warm = srv.store.result_dir(job.req.warm_start) if job.req.warm_start else None
+        w.conn.send(("job", job.job_id, job.req.to_dict(include_id=False), str(out), warm and str(warm)))
         srv._publish(job.job_id, {"event": "started", "job_id": job.job_id, "server_id": srv.cfg.server_id})
         deadline = time.monotonic() + job.req.settings.time_limit_s + srv.cfg.grace_s
         while True:
@@ -383,6 +384,12 @@ class Server:
             return
         if self._stopping.is_set():
             self._finish_query(query, _err("shutting_down", "the service is shutting down", request_id=rid), False)
+            return
+        if req.warm_start is not None and self.store.result_dir(req.warm_start) is None:
+            self._finish_query(query, _err(
+                "invalid_request", f"no stored result {req.warm_start} on this server ({self.cfg.server_id}); "
+                "a warm start names a job id from this server's jump/list (send the request to the "
+                "server that stored it: jump/request/<its server_id>)", field="warm_start", request_id=rid), False)
             return
         w = Waiter(query, req.request_id, t0)
         h = req.hash

@@ -23,7 +23,8 @@ import uuid
 from pathlib import Path
 from typing import Optional
 
-JOB_ID_RE = re.compile(r"[0-9a-f]{32}")
+from skijump_pin.request import JOB_ID_RE  # noqa: E402  (one definition of a job id)
+from skijump_pin.results import SUMMARY_FILE, TIMESERIES_FILE  # noqa: E402
 FILE_RE = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]{0,127}")
 
 
@@ -140,6 +141,16 @@ class Store:
             return None
         p = self.root / meta["job_id"] / name
         return p if p.is_file() else None
+
+    def result_dir(self, job_id: str) -> Optional[Path]:
+        """Folder of a stored result that can start another solve (it holds the result's
+        summary and time series), else None."""
+        meta = self.get(job_id)
+        need = (SUMMARY_FILE, TIMESERIES_FILE)
+        if meta is None or not set(need) <= set(meta["files"]):
+            return None
+        d = self.root / meta["job_id"]
+        return d if all((d / f).is_file() for f in need) else None
 
     def list(self) -> list[dict]:
         with self._lock:

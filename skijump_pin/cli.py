@@ -52,7 +52,7 @@ def cmd_optimise(args) -> int:
     """The main job: optimise the jump, write result, figures and recording."""
     from pathlib import Path
 
-    from .jobs import _model, optimise, write_outputs
+    from .jobs import _model, load_warm_start, optimise, write_outputs
     from .hill import get_hill
     from .results import summary_table
 
@@ -60,7 +60,7 @@ def cmd_optimise(args) -> int:
     quiet = args.json or args.quiet
     if not 1 <= args.time_limit <= 3600:
         raise ValueError(f"--time-limit must be in 1..3600 s, got {args.time_limit}")
-    warm = _load_result(args.warm_start, "--warm-start") if args.warm_start else None
+    warm = load_warm_start(args.warm_start, "--warm-start") if args.warm_start else None
     result = optimise(req, print_level=0 if quiet else 5, time_limit_s=args.time_limit, warm_start=warm)
     files = write_outputs(result, Path(args.out), _model(req.jumper), get_hill(req.hill))
     summary = result.summary()
@@ -72,17 +72,6 @@ def cmd_optimise(args) -> int:
         print(summary_table(result))
         print(f"files in {args.out}: " + ", ".join(sorted(files.values())))
     return 0 if result.solver.get("success") else 1
-
-
-def _load_result(folder: str, option: str):
-    """An earlier result folder (summary.json + timeseries.csv), or a ValueError naming option."""
-    from .results import SUMMARY_FILE, TIMESERIES_FILE, Result
-
-    try:
-        return Result.load(folder)
-    except (OSError, ValueError, KeyError, TypeError, IndexError) as e:
-        raise ValueError(f"{option}: {folder} is not a result folder ({SUMMARY_FILE} and "
-                         f"{TIMESERIES_FILE} of an earlier optimise): {type(e).__name__}: {e}") from None
 
 
 def cmd_simulate(args) -> int:

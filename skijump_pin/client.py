@@ -104,7 +104,8 @@ class Client:
         each progress message ({"event": "iteration", "iter", "objective", "inf_pr",
         "elapsed_s"}, "started", "finished").  The server is chosen by load
         (most free workers, ties at random) among those answering on ``jump/status``;
-        a 'busy' server makes the client try the next one.
+        a 'busy' server makes the client try the next one.  A request with a ``warm_start``
+        goes to the server that stored that result (only it can start from it).
         """
         if isinstance(payload, dict):
             body = json.dumps(payload).encode()
@@ -114,6 +115,8 @@ class Client:
             tl = 300
         if timeout is None:
             timeout = (tl if isinstance(tl, (int, float)) and not isinstance(tl, bool) and tl < 1e4 else 300) + 600
+        if server is None and isinstance(payload, dict):
+            server = self._holder(payload.get("warm_start"))
         if server is not None:
             keys = [f"{self.prefix}/jump/request/{server}"]
         else:
@@ -184,6 +187,16 @@ class Client:
             raise last_err
         raise ServiceError("no_service", "no reply from the skijump service within "
                            f"{timeout:.0f} s (not reachable, refused by access control, or timed out)")
+
+    def _holder(self, job_id) -> Optional[str]:
+        """Server id of the server storing result ``job_id``; None if unknown (the request
+        then goes to any server, whose error reply names the field)."""
+        if not isinstance(job_id, str) or not _ID_RE.fullmatch(job_id):
+            return None
+        try:
+            return self.fetch(job_id, timeout=5.0).get("server_id")
+        except ServiceError:
+            return None
 
     def _get_all(self, selector, timeout):
         oks, errs = [], []

@@ -84,11 +84,10 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
             progress(entry)
 
     ocp = _ocp(request.jumper, request.hill, settings)
-    start = "cold"
+    earlier = None
     if warm_start is not None:
-        guess = (warm_start.t - warm_start.t[0], _state_matrix(warm_start),
-                 warm_start.excitations, float(warm_start.t[-1] - warm_start.t[0]))
-        start = "resume" if ocp.on_grid(guess[0], guess[3]) else "warm"
+        earlier = (warm_start.t - warm_start.t[0], _state_matrix(warm_start),
+                   warm_start.excitations, float(warm_start.t[-1] - warm_start.t[0]))
     else:
         guess = forward_guess(model, hill, x0, u0, wind)
         if settings.nodes * settings.substeps > COARSE_NODES:
@@ -97,8 +96,9 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
             coarse = _ocp(request.jumper, request.hill, coarse_settings(settings))
             csol = coarse.solve(coarse.pack(*guess, wind=wind), x0, wind, report, should_stop)
             if csol.stats["success"] or csol.stats["status"] == "Solved_To_Acceptable_Level":
-                guess, start = (csol.t, csol.X, csol.U, csol.T), "warm"
-    sol = ocp.solve(ocp.pack(*guess, wind=wind), x0, wind, report, should_stop, start=start)
+                earlier = (csol.t, csol.X, csol.U, csol.T)
+    w0, start = ocp.warm(*earlier, wind=wind) if earlier else (ocp.pack(*guess, wind=wind), "cold")
+    sol = ocp.solve(w0, x0, wind, report, should_stop, start=start)
     sol.stats["total_time_s"] = time.perf_counter() - t_start
     return make_result(model, hill, request, settings, sol, iterations)
 
@@ -164,9 +164,27 @@ def _hill_key(result: Result):
     return result.hill
 
 
-def run_job(request: JumpRequest, out_dir: Path, progress=None, should_stop=None) -> dict:
-    """Service/CLI entry point: optimise, write all files, return the summary dict."""
-    result = optimise(request, progress, should_stop, print_level=0)
+def load_warm_start(folder, name: str) -> Result:
+    """An earlier result folder (summary.json + timeseries.csv), or a ValueError naming
+    `name` (the CLI option or the request field that gave the folder)."""
+    from .results import SUMMARY_FILE, TIMESERIES_FILE
+
+    try:
+        return Result.load(folder)
+    except (OSError, ValueError, KeyError, TypeError, IndexError) as e:
+        raise ValueError(f"{name}: {folder} is not a result folder ({SUMMARY_FILE} and "
+                         f"{TIMESERIES_FILE} of an earlier optimise): {type(e).__name__}: {e}") from None
+
+
+def run_job(request: JumpRequest, out_dir: Path, progress=None, should_stop=None, warm_start=None) -> dict:
+    """Service/CLI entry point: optimise, write all files, return the summary dict.
+    `warm_start` is the folder of the stored result that `request.warm_start` names (the
+    service resolves the job id in its store)."""
+    if request.warm_start is not None and warm_start is None:
+        raise ValueError(f"warm_start: job {request.warm_start} names a stored result; "
+                         "pass its folder as warm_start (the service does)")
+    warm = load_warm_start(warm_start, "warm_start") if warm_start is not None else None
+    result = optimise(request, progress, should_stop, warm_start=warm, print_level=0)
     model, hill = _model(request.jumper), get_hill(request.hill)
     files = write_outputs(result, Path(out_dir), model, hill)
     summary = result.summary()
@@ -182,4 +200,4 @@ def default_request(**kw) -> JumpRequest:
                        wind=kw.pop("wind", Wind()), settings=kw.pop("settings", Settings()), **kw)
 
 
-__all__ = ["optimise", "run_job", "write_outputs", "make_result", "default_request"]
+__all__ = ["optimise", "run_job", "load_warm_start", "write_outputs", "make_result", "default_request"]

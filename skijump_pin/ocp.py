@@ -529,9 +529,12 @@ class FlightOCP:
                  "t_proc_total_s": float(st.get("t_proc_total", float("nan"))) if "t_proc_total" in st else None}
         return OcpSolution(np.linspace(0, T, K * m + 1), X.T, U.T, T, stats, cb.log)
 
-    def solution_vector(self, sol: OcpSolution, wind=(0.0, 0.0)) -> np.ndarray:
-        """Decision vector of an earlier solution (for warm starts on this grid)."""
-        return self.pack(sol.t, sol.X, sol.U, sol.T, wind)
+    def warm(self, t, X, U, T, wind=(0.0, 0.0)) -> tuple:
+        """(decision vector, start) from an earlier solution (t, X, U at its state nodes):
+        on this problem's own grid its collocation points are recovered (pack) and IPOPT
+        resumes ("resume"); from another grid the guess is interpolated ("warm").  The two
+        go together: a recovered optimum started "warm" took 147 iterations, "resume" 40."""
+        return self.pack(t, X, U, T, wind), ("resume" if self.on_grid(t, T) else "warm")
 
 
 def _stage_defects(sch, f, Xk, Z, Ua, Ub, h, wind, iscale) -> list:

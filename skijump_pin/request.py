@@ -20,8 +20,10 @@ The request (JSON object; all lengths in m, masses in kg, speeds in m/s)::
           "initial": {"torso_pitch_deg": 20},           # overrides of the paper's Eq. 7
           "time_limit_s": 300, "max_iter": 1000
       },
-      "request_id": "coach-7.run_3"      # optional, echoed back, never a file name
-    }
+      "request_id": "coach-7.run_3",     # optional, echoed back, never a file name
+      "warm_start": "3f2a...e9"          # optional: job id (32 hex digits) of a result stored
+    }                                    # by the server that gets the request; the solve
+                                         # starts from it instead of a simulated guess
 
 Wind: ``u`` is the wind velocity component along the hill's x axis (horizontal,
 downhill), so u > 0 is a *tailwind* (blowing in the jumper's direction of flight) and
@@ -63,6 +65,7 @@ WEIGHT_MAX = 1e3  # = ocp.OcpSettings bound
 from . import initial_state as _initial_state  # noqa: E402  (one source of the ranges)
 
 REQUEST_ID_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
+JOB_ID_RE = re.compile(r"[0-9a-f]{32}")  # the service's job ids (uuid4 hex)
 # Overrides of the initial state (paper Eq. 7, t0 = 0.4 s after take-off).  Names follow
 # the model's coordinates (skijump_pin.model.COORDINATES); angles in degrees at this edge.
 # Ranges are plausibility bounds (chosen), wide around the paper's values.
@@ -112,6 +115,7 @@ class JumpRequest:
     wind: Wind = field(default_factory=Wind)
     settings: Settings = field(default_factory=Settings)
     request_id: Optional[str] = None
+    warm_start: Optional[str] = None  # job id of a stored result to start from
 
     def to_dict(self, include_id: bool = True) -> dict:
         """Canonical JSON-able form (defaults filled in); parse_request(to_dict()) == self."""
@@ -141,6 +145,8 @@ class JumpRequest:
                 "time_limit_s": float(s.time_limit_s), "max_iter": s.max_iter,
             },
         }
+        if self.warm_start is not None:  # part of the hash: another start may find another optimum
+            d["warm_start"] = self.warm_start
         if include_id and self.request_id is not None:
             d["request_id"] = self.request_id
         return d
@@ -329,11 +335,16 @@ def parse_request(obj: Union[dict, bytes, str]) -> JumpRequest:
             raise RequestError("$", f"request of {size} bytes exceeds the limit of {MAX_PAYLOAD_BYTES} bytes")
     else:
         raise RequestError("$", f"request must be a JSON object, got {_tname(obj)}")
-    obj = _obj(obj, "", {"jumper", "hill", "wind", "settings", "request_id"}, required=("jumper", "hill"))
+    obj = _obj(obj, "", {"jumper", "hill", "wind", "settings", "request_id", "warm_start"},
+               required=("jumper", "hill"))
     rid = obj.get("request_id")
     if rid is not None and (not isinstance(rid, str) or not REQUEST_ID_RE.fullmatch(rid)):
         raise RequestError("request_id", "must be a string of 1..64 characters of [A-Za-z0-9_.-] "
                                          "starting with a letter or digit")
+    warm = obj.get("warm_start")
+    if warm is not None and (not isinstance(warm, str) or not JOB_ID_RE.fullmatch(warm)):
+        raise RequestError("warm_start", "must be the job id of a stored result: 32 lower-case hex digits "
+                                         f"[0-9a-f], got {warm!r:.80}")
     jumper = _parse_jumper(obj["jumper"])
     hill = _parse_hill(obj["hill"])
     wind = Wind()
@@ -341,4 +352,5 @@ def parse_request(obj: Union[dict, bytes, str]) -> JumpRequest:
         w = _obj(obj["wind"], "wind", {"u", "w"})
         wind = Wind(**{k: _num(x, f"wind.{k}", *WIND_RANGE, "m/s") for k, x in w.items()})
     settings = _parse_settings(obj["settings"]) if obj.get("settings") is not None else Settings()
-    return JumpRequest(jumper=jumper, hill=hill, wind=wind, settings=settings, request_id=rid)
+    return JumpRequest(jumper=jumper, hill=hill, wind=wind, settings=settings, request_id=rid,
+                       warm_start=warm)

@@ -37,6 +37,13 @@ def test_hash_ignores_request_id_and_formatting():
     assert parse_request({**GOOD, "wind": {"u": 1}}).hash != a.hash
 
 
+def test_warm_start_round_trips_and_changes_the_hash():
+    jid = "0123456789abcdef0123456789abcdef"
+    r = parse_request({**GOOD, "warm_start": jid})
+    assert r.warm_start == jid and parse_request(r.to_dict()) == r
+    assert "warm_start" not in parse_request(GOOD).to_dict() and r.hash != parse_request(GOOD).hash
+
+
 def test_hill_data_dict():
     r = parse_request({**GOOD, "hill": {"K": 120, "HS": 134, "P": 100, "alpha_deg": 11, "s": 3.3,
                                         "beta_P_deg": 37, "beta_L_deg": 34, "h_n": 0.575}})
@@ -60,6 +67,9 @@ def test_hill_data_dict():
     ({**GOOD, "hill": "atlantis"}, "hill", "known hills"),
     ({**GOOD, "request_id": "a/b"}, "request_id", "64"),
     ({**GOOD, "what": 1}, "what", "allowed keys"),
+    ({**GOOD, "warm_start": "../results/0123"}, "warm_start", "32 lower-case hex digits"),
+    ({**GOOD, "warm_start": "0123456789ABCDEF0123456789ABCDEF"}, "warm_start", "[0-9a-f]"),
+    ({**GOOD, "warm_start": 7}, "warm_start", "job id"),
     ('{"jumper": {"mass": 70, "mass": 71, "height": 1.8}, "hill": "okurayama"}', "mass", "duplicate"),
     ("[" * 50000 + "]" * 50000, "$", ""),
     (b"x" * (MAX_PAYLOAD_BYTES + 1), "$", "limit"),

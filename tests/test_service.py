@@ -155,8 +155,31 @@ BAD = [
     (_with(("request_id",), "a" * 65), "request_id"),
     (_with(("request_id",), 12), "request_id"),
     (_with(("extra",), 1), "extra"),
+    (_with(("warm_start",), "../../etc/passwd"), "warm_start"),
+    (_with(("warm_start",), ["0" * 32]), "warm_start"),
+    (_with(("warm_start",), "0" * 32), "warm_start"),  # well formed, but no such stored result
     (json.dumps({**GOOD, "request_id": "big", "pad": "x" * (70 * 1024)}).encode(), "$"),
 ]
+
+
+def test_warm_start_from_a_stored_result(service):
+    srv, ep, c = service
+    cold = c.request_jump(req(), timeout=300)  # stored by the round trip, or solved now
+    assert cold["success"] and cold["summary"]["solver"]["start"] == "cold"
+    # The same problem from its stored optimum: the solver resumes on the result's grid.
+    warm = c.request_jump(req(warm_start=cold["job_id"]), timeout=300)
+    assert warm["success"] and not warm["cached"] and warm["job_id"] != cold["job_id"]
+    s_cold, s_warm = cold["summary"]["solver"], warm["summary"]["solver"]
+    assert s_warm["start"] == "resume"
+    assert s_warm["iterations"] < s_cold["iterations"] / 2, (s_warm["iterations"], s_cold["iterations"])
+    assert warm["jump_length"] == pytest.approx(cold["jump_length"], abs=0.05)
+    stored = json.loads((Path(warm["location"]["dir"]) / "request.json").read_text())
+    assert stored["warm_start"] == cold["job_id"]
+    assert c.request_jump(req(warm_start=cold["job_id"]), timeout=60)["job_id"] == warm["job_id"]
+    # On another grid the solve starts from the interpolated result (no coarse stage).
+    other = c.request_jump(req(settings={**SMALL, "nodes": 16}, warm_start=cold["job_id"]), timeout=300)
+    assert other["success"] and other["summary"]["solver"]["start"] == "warm"
+    assert other["summary"]["settings"]["nodes"] == 16
 
 
 def test_bad_input_gets_structured_errors_fast(service):
