@@ -20,8 +20,8 @@ from .hill import get_hill
 from .model import load_model
 from .ocp import FlightOCP, OcpSettings, OcpSolution
 from .request import JumpRequest, Settings, Wind
-from .results import Result, landing_metrics, summary_table
-from .simulate import T0, Simulator, default_initial_x
+from .results import Result, jsonable, landing_metrics, summary_table
+from .simulate import T0, Simulator, default_initial_x, replay_check
 
 # Weights of the cost (Eq. 6): length in units of 100 m against the mean squared
 # excitation; 1:1 makes 1 m of length worth a 0.1 change of all excitations' RMS.
@@ -100,7 +100,17 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
     w0, start = ocp.warm(*earlier, wind=wind) if earlier else (ocp.pack(*guess, wind=wind), "cold")
     sol = ocp.solve(w0, x0, wind, report, should_stop, start=start)
     sol.stats["total_time_s"] = time.perf_counter() - t_start
-    return make_result(model, hill, request, settings, sol, iterations)
+    result = make_result(model, hill, request, settings, sol, iterations)
+    try:  # about 1 s: how far the discretised optimum is from the simulated jump
+        result.replay = jsonable(replay_check(_simulator(request.jumper, request.hill), result))
+    except RuntimeError as e:  # CVODES gave up (a failed solve's state): say so, never raise
+        result.replay = {"landed": False, "error": f"{type(e).__name__}: {e}"[:500]}
+    return result
+
+
+@functools.lru_cache(maxsize=8)
+def _simulator(a: Anthropometry, hill_key) -> Simulator:
+    return Simulator(_model(a), get_hill(hill_key))
 
 
 def _state_matrix(r: Result) -> np.ndarray:

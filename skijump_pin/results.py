@@ -153,6 +153,7 @@ class Result:
     iterations: list = field(default_factory=list)
     where: dict = field(default_factory=dict)
     frame_names: tuple = FRAMES
+    replay: dict = field(default_factory=dict)  # open-loop replay check (simulate.replay_check)
 
     def __post_init__(self):
         self.t = np.asarray(self.t, float).reshape(-1)
@@ -169,7 +170,7 @@ class Result:
             setattr(self, name, float(getattr(self, name)))
         self.landing_point = tuple(float(c) for c in self.landing_point)
         self.frame_names = tuple(self.frame_names)
-        for name in ("jumper", "wind", "settings", "solver", "where"):
+        for name in ("jumper", "wind", "settings", "solver", "where", "replay"):
             setattr(self, name, jsonable(dict(getattr(self, name))))
         self.iterations = jsonable(list(self.iterations))
 
@@ -207,6 +208,7 @@ class Result:
             "wind": self.wind,
             "settings": self.settings,
             "solver": self.solver,
+            "replay": self.replay,
             "n_points": self.n,
             "t_range_s": [float(self.t[0]), float(self.t[-1])] if self.n else [],
             "frame_names": list(self.frame_names),
@@ -252,7 +254,8 @@ class Result:
                    landing_speed=doc["landing_speed_m_s"], landing_angle_deg=doc["landing_angle_deg"],
                    landing_point=tuple(doc["landing_point_m"]), hill=doc["hill"], jumper=doc["jumper"],
                    wind=doc["wind"], settings=doc["settings"], solver=doc["solver"],
-                   iterations=doc.get("iterations", []), where=doc["vs_hill_m"], frame_names=frame_names)
+                   iterations=doc.get("iterations", []), where=doc["vs_hill_m"], frame_names=frame_names,
+                   replay=doc.get("replay") or {})
 
 
 def summary_table(result: Result) -> str:
@@ -269,6 +272,10 @@ def summary_table(result: Result) -> str:
         ("landing angle", f"{r.landing_angle_deg:.2f} deg to the slope"),
     ]
     rows += [(f"vs {k}", f"{v:+.2f} m") for k, v in r.where.items()]
+    if r.replay:
+        err = r.replay.get("landing_error_m")
+        rows.append(("open-loop replay", f"lands {err:+.2f} m from the optimised landing" if r.replay.get("landed")
+                     and err is not None and math.isfinite(err) else "did not land within 1 s of the optimised landing"))
     if s:
         status = s.get("status", "?")
         ok = s.get("success")

@@ -14,7 +14,7 @@ from skijump_pin.hill import get_hill
 from skijump_pin.jobs import _model, default_request, optimise, write_outputs
 from skijump_pin.ocp import OcpSettings, control_interpolation
 from skijump_pin.request import RequestError, Settings, Wind, parse_request
-from skijump_pin.results import Result
+from skijump_pin.results import Result, summary_table
 from skijump_pin.simulate import T0, Simulator
 
 OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -104,16 +104,37 @@ def default_result():
                    "at 101 nodes (201 nodes: 0.24 m); the muscles cross their force-velocity and tendon "
                    "switches inside the 40 ms intervals of the first half second, and the pitch-unstable "
                    "flight amplifies those defects")
-def test_replayed_controls_reproduce_the_trajectory(model, default_result):
+def test_replayed_controls_reproduce_the_trajectory(default_result):
     # The optimised excitations of the default (101-node) problem, piecewise linear as
-    # optimised, replayed open loop through the simulator (CVODES, 1e-9).
-    r = default_result
+    # optimised, replayed open loop through the simulator (CVODES, 1e-9) from the first
+    # state: every result carries this check (simulate.replay_check).
+    rp = default_result.replay
+    assert rp["landed"]
+    assert abs(rp["landing_error_m"]) < 1.0
+    assert abs(rp["flight_time_error_s"]) < 0.1
+
+
+@pytest.mark.slow
+def test_replay_error_shrinks_with_the_mesh(calm, default_result):
+    # The replay measures the discretisation, so it converges with the mesh: measured
+    # -20.3 m at 21 nodes (the optimiser exploits the coarse grid's defects), +1.0 m at 101.
+    assert default_result.replay["landed"]
+    assert abs(default_result.replay["landing_error_m"]) < abs(calm.replay["landing_error_m"]) / 4
+
+
+def test_result_reports_its_open_loop_replay(model, calm):
+    # The job replays the optimised excitations from the result's first state and reports
+    # where that simulated jumper lands (simulate.replay_check): the same numbers as a
+    # replay run here, and a path from the take-off to that landing.
+    rp = calm.replay
     sim = Simulator(model, get_hill("okurayama"))
-    x0 = np.hstack([r.q[0], r.v[0], r.muscle_states[0]])
-    s = sim.run(x0, r.t, r.excitations, t_max=r.flight_time - T0 + 1.0, interpolation="linear")
-    assert s.landed
-    assert abs(s.jump_length - r.jump_length) < 1.0
-    assert abs(s.flight_time - r.flight_time) < 0.1
+    x0 = np.hstack([calm.q[0], calm.v[0], calm.muscle_states[0]])
+    s = sim.run(x0, calm.t, calm.excitations, t_max=calm.flight_time - T0 + 1.0, interpolation="linear")
+    assert rp["landed"] == s.landed and rp["jump_length_m"] == pytest.approx(s.jump_length, abs=1e-6)
+    assert rp["landing_error_m"] == pytest.approx(s.jump_length - calm.jump_length, abs=1e-6)
+    path = rp["path"]
+    assert path["base_x_m"][0] == calm.q[0, 0] and path["t_s"][-1] == pytest.approx(rp["flight_time_s"])
+    assert "open-loop replay" in summary_table(calm)
 
 
 def test_headwind_lengthens_and_tailwind_shortens(calm):
@@ -129,6 +150,7 @@ def test_results_round_trip_and_files(tmp_path, calm):
     for name in ("t", "q", "v", "muscle_states", "excitations", "joint_torques", "aero_forces", "frames"):
         assert np.array_equal(getattr(back, name), getattr(calm, name)), name
     assert back.jump_length == calm.jump_length and back.solver == json.loads(json.dumps(calm.solver))
+    assert back.replay == json.loads(json.dumps(calm.replay)) and back.replay["path"]["base_x_m"]
     for f in ("jump.png", "controls.png"):
         assert (tmp_path / f).stat().st_size > 20_000
     rrd = tmp_path / files["recording"]
@@ -139,7 +161,8 @@ def test_results_round_trip_and_files(tmp_path, calm):
     store = rr.chunk.RrdReader(str(rrd)).stream().collect() if hasattr(rr, "chunk") else None
     if store is not None:
         text = str(store.summary()) if hasattr(store, "summary") else str(store)
-        for entity in ("/world/hill", "/world/jumper", "/world/trajectory", "/plots", "/solver/log"):
+        for entity in ("/world/hill", "/world/jumper", "/world/trajectory", "/world/trajectory/replay",
+                       "/plots", "/solver/log"):
             assert entity in text, entity
 
 
