@@ -375,6 +375,11 @@ def test_scale_out_through_router(tmp_path):
             for r in out:
                 assert c.fetch(r["job_id"], "summary.json")
             assert len(c.list_results()) == 4
+            # A warm start is sent to the server that stored its result (another would refuse it).
+            for sid in ("srv0", "srv1"):
+                r = next(r for r in out if r["server_id"] == sid)
+                w = c.request_jump(req(mass=r["summary"]["jumper"]["mass"], warm_start=r["job_id"]), timeout=600)
+                assert w["success"] and w["server_id"] == sid and w["summary"]["solver"]["start"] == "resume"
     finally:
         for s in servers:
             s.stop()
