@@ -130,7 +130,8 @@ def replay_check(sim: Simulator, result, n_path: int = 200) -> dict:
     piecewise linear as optimised: where that jumper lands against the optimised landing
     (landing_error_m = replayed - optimised length, m).  This measures what the
     collocation's defects between the nodes, amplified by the pitch-unstable flight, do to
-    the answer: 1.0 m at the default 101 nodes, several m at 11.  `path` holds the replayed
+    the answer (measured, default case): +1.0 m at 101 nodes, +2.3 m at 11, -20 m at 21,
+    where the optimiser exploits the coarse grid's defects.  `path` holds the replayed
     hip trajectory (at most n_path points) for figures and recordings."""
     x0 = np.hstack([result.q[0], result.v[0], result.muscle_states[0]])
     wind = (result.wind.get("u", 0.0), result.wind.get("w", 0.0))
