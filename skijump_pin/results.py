@@ -274,8 +274,10 @@ def summary_table(result: Result) -> str:
     rows += [(f"vs {k}", f"{v:+.2f} m") for k, v in r.where.items()]
     if r.replay:
         err = r.replay.get("landing_error_m")
-        rows.append(("open-loop replay", f"lands {err:+.2f} m from the optimised landing" if r.replay.get("landed")
-                     and err is not None and math.isfinite(err) else "did not land within 1 s of the optimised landing"))
+        if r.replay.get("landed") and err is not None and math.isfinite(err):
+            rows.append(("open-loop replay", f"lands {err:+.2f} m from the optimised landing"))
+        else:
+            rows.append(("open-loop replay", r.replay.get("error") or "did not land within 1 s of the optimised landing"))
     if s:
         status = s.get("status", "?")
         ok = s.get("success")
