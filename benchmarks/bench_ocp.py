@@ -32,7 +32,7 @@ from skijump_pin.hill import get_hill
 from skijump_pin.jobs import COARSE_NODES, coarse_settings, forward_guess
 from skijump_pin.model import load_model
 from skijump_pin.ocp import TORQUE_SCALE, FlightOCP, OcpSettings
-from skijump_pin.simulate import T0, Simulator, default_initial_x
+from skijump_pin.simulate import T0, Simulator, default_initial_x, replay_check
 
 OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
@@ -41,13 +41,6 @@ def torque_guess(model, t, X, U):
     """The simulated NDI motion with the joint torques the NDI law applied along it."""
     out = flight.dynamics(model).map(len(t))(X.T, U.T, ca.DM.zeros(2, len(t)))
     return t, X[:, :14], np.asarray(out[1]).T / TORQUE_SCALE
-
-
-def replay_error(sim, sol):
-    """Replayed minus optimised landing [m]: the optimised excitations, piecewise linear as
-    optimised, integrated open loop from the optimised initial state (CVODES, 1e-9)."""
-    s = sim.run(sol.X[0], T0 + sol.t, sol.U, t_max=sol.T + 1.0, interpolation="linear")
-    return s.jump_length - sol.stats["length_term"] if s.landed else float("nan")
 
 
 def main():
@@ -102,7 +95,8 @@ def main():
             f = fine.solve(w0, x_init, start=how)
             rows[name].append((c.stats["solve_time_s"], c.stats["iterations"], f.stats["solve_time_s"],
                                f.stats["iterations"], f.stats["status"], f.stats["length_term"],
-                               replay_error(sim, f) if fine.ndi else float("nan")))
+                               replay_check(sim, T0 + f.t, f.X[0], f.U, (0.0, 0.0), f.stats["length_term"],
+                                            T0 + f.T)["landing_error_m"] if fine.ndi else float("nan")))
             print(f"{name}: coarse {rows[name][-1][0]:.1f} s / {rows[name][-1][1]} it, fine "
                   f"{rows[name][-1][2]:.1f} s / {rows[name][-1][3]} it, {f.stats['status']}", flush=True)
     print(f"\nflight OCP, {args.nodes} nodes after a {COARSE_NODES}-node start, median of {args.repeats} "

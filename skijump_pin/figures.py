@@ -79,13 +79,13 @@ def plot_jump(result: Result, hill_profile, path, n_postures: int = 6, posture_s
         ax.plot([x, x], [z - 6, z + 12], ls="--", color=color, lw=1.3)
         ax.plot(x, z, "o", color=color, ms=6, label=f"{key} {length:g} m")
         ax.annotate(key, (x, z + 12), ha="center", va="bottom", color=color, fontweight="bold")
-    rp = (result.replay or {}).get("path")
-    if rp and len(rp.get("base_x_m", [])) > 1:
+    rp = result.replay_path()
+    if rp is not None:
         err = result.replay.get("landing_error_m")
         what = f"lands {err:+.2f} m" if result.replay.get("landed") and err is not None else "no landing"
-        ax.plot(rp["base_x_m"], rp["base_z_m"], color="tab:purple", lw=1.6, ls="--", zorder=5,
+        ax.plot(*rp, color="tab:purple", lw=1.6, ls="--", zorder=5,
                 label=f"open-loop replay of the excitations (hip, {what})")
-        ax.plot(rp["base_x_m"][-1], rp["base_z_m"][-1], "X", color="tab:purple", ms=9, mec="k", zorder=6)
+        ax.plot(rp[0][-1], rp[1][-1], "X", color="tab:purple", ms=9, mec="k", zorder=6)
     if np.all(np.isfinite(result.landing_point)):
         ax.plot(*result.landing_point, "*", color="tab:blue", ms=14, mec="k",
                 label=f"landing {result.jump_length:.1f} m")

@@ -20,7 +20,7 @@ from .hill import get_hill
 from .model import load_model
 from .ocp import FlightOCP, OcpSettings, OcpSolution
 from .request import JumpRequest, Settings, Wind
-from .results import Result, jsonable, landing_metrics, summary_table
+from .results import SUMMARY_FILE, TIMESERIES_FILE, Result, jsonable, landing_metrics, summary_table
 from .simulate import T0, Simulator, default_initial_x, replay_check
 
 # Weights of the cost (Eq. 6): length in units of 100 m against the mean squared
@@ -102,7 +102,9 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
     sol.stats["total_time_s"] = time.perf_counter() - t_start
     result = make_result(model, hill, request, settings, sol, iterations)
     try:  # about 1 s: how far the discretised optimum is from the simulated jump
-        result.replay = jsonable(replay_check(_simulator(request.jumper, request.hill), result))
+        result.replay = jsonable(replay_check(
+            _simulator(request.jumper, request.hill), result.t, sol.X[0], result.excitations, wind,
+            result.jump_length, result.flight_time))
     except RuntimeError as e:  # CVODES gave up (a failed solve's state): say so, never raise
         result.replay = {"landed": False, "error": f"{type(e).__name__}: {e}"[:500]}
     return result
@@ -177,8 +179,6 @@ def _hill_key(result: Result):
 def load_warm_start(folder, name: str) -> Result:
     """An earlier result folder (summary.json + timeseries.csv), or a ValueError naming
     `name` (the CLI option or the request field that gave the folder)."""
-    from .results import SUMMARY_FILE, TIMESERIES_FILE
-
     try:
         return Result.load(folder)
     except (OSError, ValueError, KeyError, TypeError, IndexError) as e:

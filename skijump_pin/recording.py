@@ -212,11 +212,10 @@ def write_recording(result: Result, hill_profile, model=None, path="jump.rrd", r
         com = np.array([model.com_numeric(q, v)[0] for q, v in zip(result.q, result.v)])
         rec.log("/world/trajectory/com", rr.LineStrips3D([com], colors=[(148, 103, 189)], radii=0.06,
                                                          labels=["CoM"]), static=True)
-    rp = (result.replay or {}).get("path")
-    if rp and len(rp.get("base_x_m", [])) > 1:  # simulate.replay_check
-        rec.log("/world/trajectory/replay", rr.LineStrips3D(
-            [_xyz(np.asarray(rp["base_x_m"]), np.asarray(rp["base_z_m"]))], colors=[(148, 60, 200)],
-            radii=0.06, labels=["open-loop replay"]), static=True)
+    rp = result.replay_path()
+    if rp is not None:  # simulate.replay_check
+        rec.log("/world/trajectory/replay", rr.LineStrips3D([_xyz(*rp)], colors=[(148, 60, 200)],
+                                                          radii=0.06, labels=["open-loop replay"]), static=True)
     if np.all(np.isfinite(result.landing_point)):
         x, z = result.landing_point
         rec.log("/world/trajectory/landing", rr.Points3D([(x, 0.0, z)], radii=1.0, colors=[(31, 119, 180)],

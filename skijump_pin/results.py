@@ -189,6 +189,13 @@ class Result:
         """(N, 3) positions of a model frame."""
         return self.frames[:, :, self.frame_names.index(name)]
 
+    def replay_path(self):
+        """(x, z) arrays of the replayed hip path (simulate.replay_check), or None."""
+        p = self.replay.get("path")
+        if not p or len(p.get("base_x_m", [])) < 2:
+            return None
+        return np.asarray(p["base_x_m"], float), np.asarray(p["base_z_m"], float)
+
     def activations(self) -> np.ndarray:
         """(N, 8) muscle activations, order as `EXCITATIONS`."""
         idx = [6 * j + k for j in range(len(JOINTS)) for k in (2, 3)]

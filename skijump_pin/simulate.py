@@ -125,22 +125,19 @@ class Simulator:
         return Simulation(np.array(ts), np.array(xs), np.array(us), False, float("nan"), float("nan"))
 
 
-def replay_check(sim: Simulator, result, n_path: int = 200) -> dict:
-    """The optimised excitations of `result` replayed open loop from its first state,
-    piecewise linear as optimised: where that jumper lands against the optimised landing
-    (landing_error_m = replayed - optimised length, m).  This measures what the
+def replay_check(sim: Simulator, t, x0, U, wind, jump_length, flight_time, n_path: int = 200) -> dict:
+    """Optimised excitations U (at the times t from T0) replayed open loop from the
+    optimised first state x0, piecewise linear as optimised: where that jumper lands
+    against the optimised landing (landing_error_m = replayed - optimised jump_length, m).  This measures what the
     collocation's defects between the nodes, amplified by the pitch-unstable flight, do to
     the answer (measured, default case): +1.0 m at 101 nodes, +2.3 m at 11, -20 m at 21,
     where the optimiser exploits the coarse grid's defects.  `path` holds the replayed
     hip trajectory (at most n_path points) for figures and recordings."""
-    x0 = np.hstack([result.q[0], result.v[0], result.muscle_states[0]])
-    wind = (result.wind.get("u", 0.0), result.wind.get("w", 0.0))
-    s = sim.run(x0, result.t, result.excitations, wind, t_max=result.flight_time - T0 + 1.0,
-                interpolation="linear")
+    s = sim.run(x0, t, U, wind, t_max=flight_time - T0 + 1.0, interpolation="linear")
     idx = np.unique(np.linspace(0, len(s.t) - 1, min(n_path, len(s.t))).round().astype(int))
     return {"landed": bool(s.landed), "jump_length_m": s.jump_length,
-            "landing_error_m": s.jump_length - result.jump_length,
-            "flight_time_s": s.flight_time, "flight_time_error_s": s.flight_time - result.flight_time,
+            "landing_error_m": s.jump_length - jump_length,
+            "flight_time_s": s.flight_time, "flight_time_error_s": s.flight_time - flight_time,
             "path": {"t_s": s.t[idx], "base_x_m": s.x[idx, 0], "base_z_m": s.x[idx, 1]}}
 
 
