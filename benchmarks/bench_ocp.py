@@ -4,7 +4,7 @@ Run by hand: .venv/bin/python benchmarks/bench_ocp.py [--nodes 101] [--repeats 1
 Variants: the NDI formulation as built (radau3, L-BFGS Hessian with history 6 from 26
 nodes on, MUMPS with METIS ordering), the same with a cold fine stage and with MUMPS's
 automatic ordering, each other collocation scheme, two collocation intervals per control interval
-(substeps 2), the longer L-BFGS history 30, the exact Hessian, CasADi code generation
+(substeps 2) and only in the take-off phase (a graded mesh), the longer L-BFGS history 30, the exact Hessian, CasADi code generation
 (jit) of the NLP functions, and the torque-driven formulation (Pinocchio ABA forward
 dynamics, joint torques as controls, no muscles/NDI).  The last column is the replay
 error of the NDI solutions: the landing of the optimised excitations integrated open
@@ -63,6 +63,9 @@ def main():
         "ndi legendre3": OcpSettings(scheme="legendre3", **base),
         "ndi trapezoidal": OcpSettings(scheme="trapezoidal", **base),
         "ndi radau3 substeps 2": OcpSettings(substeps=2, **base),
+        # Two collocation intervals in each of the first 10 control intervals (the first
+        # ~0.4 s, where the default's local errors are 1e-3..6e-3 scaled, 1e-5 later).
+        "ndi radau3 graded take-off": OcpSettings(mesh=(2,) * 10 + (1,) * (args.nodes - 11), **base),
         "ndi radau3 L-BFGS hist 30": OcpSettings(lbfgs_history=30, **base),
         "ndi radau3 exact Hessian": OcpSettings(hessian="exact", **base),
         "ndi radau3 jit (codegen)": OcpSettings(jit=True, **base),

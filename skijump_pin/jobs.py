@@ -21,7 +21,7 @@ from .model import load_model
 from .ocp import FlightOCP, OcpSettings, OcpSolution
 from .request import JumpRequest, Settings, Wind
 from .results import SUMMARY_FILE, TIMESERIES_FILE, Result, jsonable, landing_metrics, summary_table
-from .simulate import T0, Simulator, default_initial_x, replay_check
+from .simulate import T0, Simulator, default_initial_x, interval_errors, replay_check
 
 # Weights of the cost (Eq. 6): length in units of 100 m against the mean squared
 # excitation; 1:1 makes 1 m of length worth a 0.1 change of all excitations' RMS.
@@ -57,7 +57,14 @@ def ocp_settings(s: Settings, **extra) -> OcpSettings:
 def coarse_settings(settings: OcpSettings) -> OcpSettings:
     """The first stage of the mesh continuation: COARSE_NODES nodes, one collocation
     interval each (from the simulated guess, 26 x 2 took 665 iterations, 26 x 1 ~180)."""
-    return replace(settings, nodes=COARSE_NODES, substeps=1)
+    return replace(settings, nodes=COARSE_NODES, substeps=1, mesh=None)
+
+
+def local_errors(ocp: FlightOCP, sim: Simulator, sol: OcpSolution, wind) -> np.ndarray:
+    """Each collocation interval's local error (simulate.interval_errors) in the NLP's
+    scaled units, largest over the states."""
+    E = interval_errors(sim, sol.t, sol.X, sol.U, wind) / ocp.scales()
+    return np.max(np.abs(E), axis=1)
 
 
 def forward_guess(model, hill, x0, u0, wind):
@@ -83,7 +90,6 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
         if progress is not None:
             progress(entry)
 
-    ocp = _ocp(request.jumper, request.hill, settings)
     earlier = None
     if warm_start is not None:
         earlier = (warm_start.t - warm_start.t[0], _state_matrix(warm_start),
@@ -97,14 +103,19 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
             csol = coarse.solve(coarse.pack(*guess, wind=wind), x0, wind, report, should_stop)
             if csol.stats["success"] or csol.stats["status"] == "Solved_To_Acceptable_Level":
                 earlier = (csol.t, csol.X, csol.U, csol.T)
+    ocp = _ocp(request.jumper, request.hill, settings)
     w0, start = ocp.warm(*earlier, wind=wind) if earlier else (ocp.pack(*guess, wind=wind), "cold")
     sol = ocp.solve(w0, x0, wind, report, should_stop, start=start)
     sol.stats["total_time_s"] = time.perf_counter() - t_start
     result = make_result(model, hill, request, settings, sol, iterations)
-    try:  # about 1 s: how far the discretised optimum is from the simulated jump
-        result.replay = jsonable(replay_check(
-            _simulator(request.jumper, request.hill), result.t, sol.X[0], result.excitations, wind,
-            result.jump_length, result.flight_time))
+    try:  # about 1.5 s: how far the discretised optimum is from the simulated jump
+        sim = _simulator(request.jumper, request.hill)
+        result.replay = jsonable(replay_check(sim, result.t, sol.X[0], result.excitations, wind,
+                                              result.jump_length, result.flight_time))
+        e = local_errors(ocp, sim, sol, wind) if ocp.ndi else np.full(1, np.nan)
+        if np.isfinite(e).any():
+            k = int(np.nanargmax(e))
+            result.replay.update(local_error_max=float(e[k]), local_error_at_s=float(result.t[k]))
     except RuntimeError as e:  # CVODES gave up (a failed solve's state): say so, never raise
         result.replay = {"landed": False, "error": f"{type(e).__name__}: {e}"[:500]}
     return result
@@ -145,6 +156,7 @@ def make_result(model, hill, request: JumpRequest, settings: OcpSettings, sol: O
         hill=hill.data.name, jumper={"mass": a.mass, "height": a.height, "ski_length": a.ski_length},
         wind={"u": float(wind[0]), "w": float(wind[1])},
         settings={"nodes": settings.nodes, "scheme": settings.scheme, "substeps": settings.substeps,
+                  "mesh": list(settings.mesh) if settings.mesh is not None else None,
                   "formulation": settings.formulation,
                   "weights": {"length": settings.w_length, "effort": settings.w_effort,
                               "smooth": settings.w_smooth},

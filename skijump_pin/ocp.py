@@ -70,6 +70,12 @@ class OcpSettings:
     # model's concentric/eccentric and tendon switches are crossed inside intervals in
     # the first half second, and the pitch-unstable flight amplifies those defects).
     substeps: int = 1
+    # Collocation intervals per control interval, one entry per control interval (nodes -
+    # 1 of them): a graded state mesh, finer where the local error is large (every
+    # result reports its largest local error and where: jobs.local_errors); None =
+    # `substeps` everywhere.  A library and benchmark setting: see bench_ocp for what
+    # it costs and gains.
+    mesh: Optional[tuple] = None
     w_length: float = 1.0
     w_effort: float = 1.0
     w_smooth: float = 0.01  # excitation-rate penalty (see _build); 0 = off
@@ -104,6 +110,12 @@ class OcpSettings:
             raise ValueError(f"nodes must be an integer in {lo}..{hi}, got {self.nodes!r}")
         if isinstance(self.substeps, bool) or not isinstance(self.substeps, int) or not 1 <= self.substeps <= SUBSTEPS_MAX:
             raise ValueError(f"substeps must be an integer in 1..{SUBSTEPS_MAX}, got {self.substeps!r}")
+        if self.mesh is not None:
+            m = self.mesh
+            if (not isinstance(m, tuple) or len(m) != self.nodes - 1
+                    or any(isinstance(k, bool) or not isinstance(k, int) or not 1 <= k <= SUBSTEPS_MAX for k in m)):
+                raise ValueError(f"mesh must be a tuple of {self.nodes - 1} integers in 1..{SUBSTEPS_MAX} "
+                                 f"(one per control interval), got {m!r}")
         if self.scheme not in SCHEMES:
             raise ValueError(f"scheme must be one of {', '.join(SCHEMES)}, got {self.scheme!r}")
         for name in ("w_length", "w_effort", "w_smooth"):
@@ -128,6 +140,11 @@ class OcpSettings:
         h = self.lbfgs_history
         if h is not None and (isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= 100):
             raise ValueError(f"lbfgs_history must be an integer in 1..100 or None, got {h!r}")
+
+    @property
+    def steps(self) -> tuple:
+        """Collocation intervals in each control interval."""
+        return self.mesh if self.mesh is not None else (self.substeps,) * (self.nodes - 1)
 
     @property
     def history(self) -> int:
@@ -218,7 +235,7 @@ class FlightOCP:
         tau = Q + ca.vertcat(ca.SX.zeros(3), TORQUE_SCALE * u)
         return ca.Function("f", [x, u, wind], [ca.vertcat(v, m.aba(q, v, tau))])
 
-    def _scales(self) -> np.ndarray:
+    def scales(self) -> np.ndarray:
         s = np.ones(self.nx)
         s[[0, 1]] = 100.0  # m
         s[[7, 8]] = 30.0  # m/s
@@ -288,22 +305,26 @@ class FlightOCP:
         def sq(Xm):  # sum of a_n^2 over the muscles, per column
             return sum(((Xm[i, :] - a0) / (1 - a0))**2 for i, a0 in rows)
 
+        def integral(rows):  # h a number (uniform mesh) or a row, one per interval
+            return h * ca.sum2(rows) if h.numel() == 1 else ca.sum2(h * rows)
+
         if not Z:  # trapezoidal
-            return h * ca.sum2(sq(X[:, :-1]) + sq(X[:, 1:])) / 2
+            return integral(sq(X[:, :-1]) + sq(X[:, 1:])) / 2
         # Collocation quadrature: the weights of the interval's start are 0 (Scheme.B).
-        return h * ca.sum2(sum(sch.B[j + 1] * sq(z) for j, z in enumerate(Z)))
+        return integral(sum(sch.B[j + 1] * sq(z) for j, z in enumerate(Z)))
 
     def _build(self):
         s = self.settings
         sch = scheme(s.scheme)
-        # N control nodes (K intervals, excitations linear over each); every control
-        # interval holds `substeps` collocation intervals: Ns state nodes, Kf intervals.
-        N, K, d, m = s.nodes, s.nodes - 1, sch.d, s.substeps
-        Kf, Ns = K * m, K * m + 1
+        # N control nodes (K intervals, excitations linear over each); control interval k
+        # holds steps[k] collocation intervals: Ns state nodes, Kf intervals.
+        N, K, d, steps = s.nodes, s.nodes - 1, sch.d, s.steps
+        Kf = sum(steps)
+        Ns = Kf + 1
         nx, nu = self.nx, self.nu
         f = self._dynamics()
-        scale = ca.DM(self._scales())
-        iscale = ca.DM(1.0 / self._scales())
+        scale = ca.DM(self.scales())
+        iscale = ca.DM(1.0 / self.scales())
         T = ca.MX.sym("T")
         Xs = ca.MX.sym("X", nx, Ns)
         Zs = [ca.MX.sym(f"Z{j}", nx, Kf) for j in range(d)]
@@ -311,8 +332,15 @@ class FlightOCP:
         p = ca.MX.sym("p", nx + 2)  # parameters: initial state, wind (u, w)
         x0, wind = p[:nx], p[nx:]
         windK = ca.repmat(wind, 1, Kf)
-        H, h = T / K, T / Kf  # control and collocation interval
-        self._interp = control_interpolation(N, m)
+        # Control interval H; collocation intervals h: a number on a uniform mesh, else a
+        # row (fractions of T, see state_times).  The uniform case keeps the arithmetic of
+        # the uniform transcription bit for bit: the L-BFGS iterations are that sensitive
+        # (h as T * diff(state_times) instead of T / Kf moved the default from 188 + 97
+        # to 190 + 400 iterations).
+        self._uniform = len(set(steps)) == 1
+        self._tfrac = state_times(steps)
+        H, h = T / K, (T / Kf if self._uniform else T * ca.DM(np.diff(self._tfrac)).T)
+        self._interp = control_interpolation(N, steps)
         A = ca.DM(self._interp)
         Ua, Ub = U @ A[:, :Kf], U @ A[:, 1:]  # excitations at the start and end of each collocation interval
         X = ca.diag(scale) @ Xs
@@ -328,7 +356,7 @@ class FlightOCP:
         Uk, Uk1 = U[:, :K], U[:, 1:]
         if s.scheme == "trapezoidal":
             fk, fk1 = fmap(Xk, Ua, windK), fmap(Xk1, Ub, windK)
-            eq(ca.diag(iscale) @ (Xk1 - Xk - h / 2 * (fk + fk1)))
+            eq(ca.diag(iscale) @ (Xk1 - Xk - _times_h(h / 2, fk + fk1)))
         else:
             for defect in _stage_defects(sch, fmap, Xk, Z, Ua, Ub, h, windK, iscale):
                 eq(defect)
@@ -378,14 +406,14 @@ class FlightOCP:
         J = -s.w_length * length / LENGTH_SCALE + s.w_effort * effort + s.w_smooth * smooth
 
         w = ca.vertcat(T, ca.vec(Xs), *[ca.vec(z) for z in Zs], ca.vec(U))
-        self._layout = (N, K, d, m)
+        self._layout = (N, K, d, steps)
         self._unpack = ca.Function("unpack", [w], [T, X, ca.horzcat(*Z) if Z else ca.MX(nx, 0), U])
         lo, hi = self._bounds()
         ulo, uhi = (0.0, 1.0) if self.ndi else (-5.0, 5.0)
-        self.lbw = np.concatenate([[TIME_RANGE[0]], np.tile(lo / self._scales(), Ns),
-                                   np.tile(lo / self._scales(), d * Kf), np.full(nu * N, ulo)])
-        self.ubw = np.concatenate([[TIME_RANGE[1]], np.tile(hi / self._scales(), Ns),
-                                   np.tile(hi / self._scales(), d * Kf), np.full(nu * N, uhi)])
+        self.lbw = np.concatenate([[TIME_RANGE[0]], np.tile(lo / self.scales(), Ns),
+                                   np.tile(lo / self.scales(), d * Kf), np.full(nu * N, ulo)])
+        self.ubw = np.concatenate([[TIME_RANGE[1]], np.tile(hi / self.scales(), Ns),
+                                   np.tile(hi / self.scales(), d * Kf), np.full(nu * N, uhi)])
         self.g = ca.vertcat(*g)
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         # Expanded to SX: CasADi's SX Jacobians and Hessians of the whole (block-sparse)
@@ -405,12 +433,12 @@ class FlightOCP:
         """Decision vector from a trajectory (t from 0, X (n, nx), U (n or 1, nu)),
         interpolated linearly; on this problem's own state grid (an earlier result of
         it) the collocation points are recovered from its states (consistent_stages)."""
-        N, K, d, m = self._layout
+        N, K, d, _ = self._layout
         sch = scheme(self.settings.scheme)
         t = np.asarray(t, float) - t[0]
-        tn, ts = np.linspace(0, T, N), np.linspace(0, T, K * m + 1)
+        tn, ts = np.linspace(0, T, N), self.state_times(T)
         Xi = np.column_stack([np.interp(ts, t * T / t[-1], X[:, i]) for i in range(self.nx)])
-        h = T / (K * m)
+        h = T / (len(ts) - 1) if self._uniform else np.diff(ts)
         # U: samples at the times t; one row: constant.
         U = np.atleast_2d(np.asarray(U, float))
         tu = t[:len(U)] * T / t[-1]
@@ -419,20 +447,24 @@ class FlightOCP:
               for tau in sch.tau]
         if d and self.on_grid(t, T):
             Zi = self.consistent_stages(np.clip(Xi, *self._bounds()), (Ui.T @ self._interp).T, h, wind, Zi)
-        sc = self._scales()
+        sc = self.scales()
         parts = [[T], (Xi / sc).ravel()] + [(z / sc).ravel() for z in Zi] + [Ui.ravel()]
         w = np.concatenate(parts)
         return np.clip(w, self.lbw, self.ubw)
 
     def on_grid(self, t, T) -> bool:
         """Are the times t (from 0, ending at T) this problem's state nodes?"""
-        N, K, d, m = self._layout
         t = np.asarray(t, float)
-        return len(t) == K * m + 1 and np.allclose(t - t[0], np.linspace(0, T, K * m + 1), atol=1e-9)
+        return len(t) == len(self._tfrac) and np.allclose(t - t[0], self.state_times(T), atol=1e-9)
+
+    def state_times(self, T) -> np.ndarray:
+        """This problem's state nodes for the flight time T (from 0)."""
+        return np.linspace(0, T, len(self._tfrac)) if self._uniform else T * self._tfrac
 
     def consistent_stages(self, Xs, Us, h, wind, Z0) -> list:
         """Collocation points that satisfy the scheme's stage equations from each interval's
-        start state Xs[k] under the excitations Us (at the state nodes): one implicit
+        start state Xs[k] under the excitations Us (at the state nodes), h the interval
+        lengths (a number or one per interval): one implicit
         Runge-Kutta step per interval (Newton from Z0, the interpolated guess), kept where
         it lowers the stage residual.  On an earlier optimum's grid this recovers its
         collocation points (defects 1e-13, 3e-8 from the CSV's digits), which a result's
@@ -441,7 +473,7 @@ class FlightOCP:
         grid starts better interpolated: 97 against 246 iterations at 101 nodes.)"""
         solve, G = self._stage_functions()
         nx, K = self.nx, len(Xs) - 1
-        par = np.vstack([Xs[:-1].T, Us[:-1].T, Us[1:].T, np.full((1, K), h),
+        par = np.vstack([Xs[:-1].T, Us[:-1].T, Us[1:].T, np.broadcast_to(h, (K,))[None, :],
                          np.tile(np.asarray(wind, float), (K, 1)).T])
         z0 = np.vstack([z.T for z in Z0])
         z = np.asarray(solve.map(K)(z0, par))
@@ -460,7 +492,7 @@ class FlightOCP:
             xk, ua, ub = par[:nx], par[nx:nx + nu], par[nx + nu:nx + 2 * nu]
             h, wind = par[nx + 2 * nu], par[nx + 2 * nu + 1:]
             res = _stage_defects(sch, f, xk, [z[:, r] for r in range(sch.d)], ua, ub, h, wind,
-                                 ca.DM(1.0 / self._scales()))
+                                 ca.DM(1.0 / self.scales()))
             G = ca.Function("stage_residual", [ca.vec(z), par], [ca.vertcat(*res)])
             solve = ca.rootfinder("stages", "newton", G, {"error_on_fail": False, "max_iter": 20})
             self._stages = (solve, G)
@@ -515,7 +547,7 @@ class FlightOCP:
         w = np.asarray(sol["x"]).ravel()
         T, X, _, U = (np.asarray(a) for a in self._unpack(w))
         T = float(np.asarray(T).ravel()[0])
-        N, K, _, m = self._layout
+        N, K, _, steps = self._layout
         U = U @ self._interp  # on the state nodes (exact: linear)
         s = self.settings
         stats = {"status": st.get("return_status", "unknown"), "success": bool(st.get("success", False)),
@@ -524,10 +556,10 @@ class FlightOCP:
                  "effort": float(self.effort_fn(w)), "smoothness": float(self.smooth_fn(w)),
                  "n_variables": self.nw, "n_constraints": self.g.numel(),
                  "formulation": self.settings.formulation, "scheme": self.settings.scheme, "nodes": N,
-                 "substeps": m,
+                 "substeps": s.substeps, "mesh": list(steps) if s.mesh is not None else None,
                  "start": start, "build_time_s": t0 - t_build,
                  "t_proc_total_s": float(st.get("t_proc_total", float("nan"))) if "t_proc_total" in st else None}
-        return OcpSolution(np.linspace(0, T, K * m + 1), X.T, U.T, T, stats, cb.log)
+        return OcpSolution(self.state_times(T), X.T, U.T, T, stats, cb.log)
 
     def warm(self, t, X, U, T, wind=(0.0, 0.0)) -> tuple:
         """(decision vector, start) from an earlier solution (t, X, U at its state nodes):
@@ -547,8 +579,13 @@ def _stage_defects(sch, f, Xk, Z, Ua, Ub, h, wind, iscale) -> list:
         for r in range(sch.d):
             xp = xp + sch.C[r + 1, j] * Z[r]
         uj = (1 - sch.tau[j]) * Ua + sch.tau[j] * Ub
-        out.append(ca.diag(iscale) @ (xp - h * f(Z[j], uj, wind)))
+        out.append(ca.diag(iscale) @ (xp - _times_h(h, f(Z[j], uj, wind))))
     return out
+
+
+def _times_h(h, F):
+    """Each column of F times its interval's length (h: a number or a row, one per column)."""
+    return h * F if h.numel() == 1 else ca.repmat(h, F.shape[0], 1) * F
 
 
 def _muscle_row(j: int, name: str) -> int:
@@ -556,16 +593,29 @@ def _muscle_row(j: int, name: str) -> int:
     return 2 * flight.NQ + muscles.MUSCLE_STATES_PER_JOINT * j + muscles.STATE_NAMES.index(name)
 
 
-def control_interpolation(N: int, m: int) -> np.ndarray:
-    """(N, (N-1) m + 1) matrix A: excitations at N control nodes times A are their
-    piecewise-linear values at the state nodes, m per control interval."""
-    Ns = (N - 1) * m + 1
-    A = np.zeros((N, Ns))
-    for i in range(Ns):
-        k, r = divmod(i, m)
-        A[k, i] = 1.0 - r / m
-        if r:
-            A[k + 1, i] = r / m
+def _steps(N: int, steps) -> tuple:
+    return (steps,) * (N - 1) if isinstance(steps, int) else tuple(steps)
+
+
+def state_times(steps) -> np.ndarray:
+    """State node times as fractions of the flight time T: control interval k (of
+    len(steps), all of length 1/K) split into steps[k] equal collocation intervals."""
+    K = len(steps)
+    return np.concatenate([[0.0]] + [(k + np.arange(1, m + 1) / m) / K for k, m in enumerate(steps)])
+
+
+def control_interpolation(N: int, steps) -> np.ndarray:
+    """(N, sum(steps) + 1) matrix A: excitations at N control nodes times A are their
+    piecewise-linear values at the state nodes, steps[k] (or steps, a number, each)
+    collocation intervals in control interval k."""
+    steps = _steps(N, steps)
+    A = np.zeros((N, sum(steps) + 1))
+    A[0, 0] = 1.0
+    i = 1
+    for k, m in enumerate(steps):
+        for r in range(1, m + 1):
+            A[k, i], A[k + 1, i] = 1.0 - r / m, r / m
+            i += 1
     return A
 
 

@@ -285,6 +285,13 @@ def summary_table(result: Result) -> str:
             rows.append(("open-loop replay", f"lands {err:+.2f} m from the optimised landing"))
         else:
             rows.append(("open-loop replay", r.replay.get("error") or "did not land within 1 s of the optimised landing"))
+        if r.replay.get("local_error_max") is not None:
+            rows.append(("local error", f"{r.replay['local_error_max']:.1e} (scaled, largest) at t = "
+                                        f"{r.replay.get('local_error_at_s', float('nan')):.2f} s"))
+    mesh = (r.settings or {}).get("mesh")
+    if mesh:
+        split = [m for m in mesh if m > 1]
+        rows.append(("state mesh", f"{sum(mesh)} intervals: {len(split)} of {len(mesh)} control intervals split"))
     if s:
         status = s.get("status", "?")
         ok = s.get("success")

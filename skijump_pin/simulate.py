@@ -154,3 +154,19 @@ def simulate_fixed_posture(model, hill, wind=(0.0, 0.0), overrides=None, **kw) -
     x0, u0 = default_initial_x(overrides)
     sim = Simulator(model, hill)
     return sim.run(x0, np.array([T0, T0 + 10.0]), u0[None, :], wind, **kw)
+
+
+def interval_errors(sim: Simulator, t, X, U, wind) -> np.ndarray:
+    """Local error of each interval of a discretised trajectory (states X and excitations U
+    at the times t, U linear in between): the accurate integration (CVODES, sim's
+    tolerance) from X[k] over [t[k], t[k+1]] minus X[k+1], shape (len(t) - 1, nx).
+    Rows where CVODES gives up are NaN."""
+    t, X, U = np.asarray(t, float), np.asarray(X, float), np.asarray(U, float)
+    wind = np.asarray(wind, float)
+    out = np.full((len(t) - 1, X.shape[1]), np.nan)
+    for k in range(len(t) - 1):
+        try:
+            out[k] = sim._advance(X[k], U[k], U[k + 1], wind, t[k + 1] - t[k]) - X[k + 1]
+        except RuntimeError:
+            pass
+    return out

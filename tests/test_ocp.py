@@ -12,7 +12,7 @@ from skijump_pin import flight
 from skijump_pin.collocation import SCHEMES, scheme
 from skijump_pin.hill import get_hill
 from skijump_pin.jobs import _model, default_request, optimise, write_outputs
-from skijump_pin.ocp import OcpSettings, control_interpolation
+from skijump_pin.ocp import OcpSettings, control_interpolation, state_times
 from skijump_pin.request import RequestError, Settings, Wind, parse_request
 from skijump_pin.results import Result, summary_table
 from skijump_pin.simulate import T0, Simulator
@@ -45,6 +45,29 @@ def test_control_interpolation_is_piecewise_linear():
     assert A.shape == (4, 10)
     assert np.allclose(U @ A, np.interp(np.linspace(0, 3, 10), np.arange(4), U[0]))
     assert np.array_equal(control_interpolation(5, 1), np.eye(5))
+    # A graded mesh: control interval k split into steps[k]; the state nodes' times
+    # (fractions of T) are where the same linear excitations are evaluated.
+    steps = (3, 1, 2)
+    ts = state_times(steps)
+    assert np.allclose(ts * 3, [0, 1 / 3, 2 / 3, 1, 2, 2.5, 3])
+    assert np.allclose(U @ control_interpolation(4, steps), np.interp(ts * 3, np.arange(4), U[0]))
+
+
+def test_a_graded_mesh_is_validated_and_solves():
+    with pytest.raises(ValueError, match="mesh must be a tuple of 10 integers in 1..4"):
+        OcpSettings(nodes=11, mesh=(2,) * 9)
+    with pytest.raises(ValueError, match="mesh must be a tuple"):
+        OcpSettings(nodes=11, mesh=(5,) + (1,) * 9)
+    # The take-off intervals split (as mesh.py does): the state nodes are where the mesh
+    # says, the controls stay linear on the 11 nodes, and the result reports its local error.
+    steps = (3, 2) + (1,) * 8
+    r = optimise(default_request(settings=Settings(nodes=11)), print_level=0, mesh=steps)
+    assert r.solver["status"] in OK and r.solver["mesh"] == list(steps) and r.settings["mesh"] == list(steps)
+    T = r.flight_time - T0
+    assert np.allclose(r.t - T0, T * state_times(steps))
+    U = r.excitations
+    assert np.allclose(U[1:3], U[0] + np.outer([1 / 3, 2 / 3], U[3] - U[0]), atol=1e-9)
+    assert np.isfinite(r.replay["local_error_max"])
 
 
 def test_substeps_refine_the_state_mesh_under_linear_controls():
@@ -120,6 +143,11 @@ def test_replay_error_shrinks_with_the_mesh(calm, default_result):
     # -20.3 m at 21 nodes (the optimiser exploits the coarse grid's defects), +1.0 m at 101.
     assert default_result.replay["landed"]
     assert abs(default_result.replay["landing_error_m"]) < abs(calm.replay["landing_error_m"]) / 4
+    # So do the local errors (each interval integrated again from its start state), and
+    # the largest sits in the take-off transient: measured 6.5e-3 (scaled) at 0.51 s at
+    # 101 nodes, where replays from successive nodes put the whole replay error.
+    assert default_result.replay["local_error_max"] < calm.replay["local_error_max"] / 4
+    assert default_result.replay["local_error_at_s"] < 1.0
 
 
 def test_result_reports_its_open_loop_replay(model, calm):
@@ -135,6 +163,9 @@ def test_result_reports_its_open_loop_replay(model, calm):
     path = rp["path"]
     assert path["base_x_m"][0] == calm.q[0, 0] and path["t_s"][-1] == pytest.approx(rp["flight_time_s"])
     assert "open-loop replay" in summary_table(calm)
+    # It also reports its largest local error (jobs.local_errors) and where that is.
+    assert 0 < rp["local_error_max"] < 1 and T0 <= rp["local_error_at_s"] < calm.flight_time
+    assert "local error" in summary_table(calm)
 
 
 def test_headwind_lengthens_and_tailwind_shortens(calm):

@@ -4,7 +4,7 @@ import pytest
 
 from skijump_pin import flight
 from skijump_pin.hill import get_hill
-from skijump_pin.simulate import T0, Simulator, default_initial_x, simulate_fixed_posture
+from skijump_pin.simulate import T0, Simulator, default_initial_x, interval_errors, simulate_fixed_posture
 
 G = 9.81
 
@@ -82,3 +82,18 @@ def test_linear_controls_follow_the_ramp_not_the_grid(model):
         sim.run(x0, t5, U5[:-1], interpolation="linear")
     with pytest.raises(ValueError, match="fewer rows than grid times"):
         sim.run(x0, t5, U5, interpolation="previous")
+
+
+def test_local_errors_of_an_accurate_trajectory_vanish(model):
+    # interval_errors integrates each interval again from its start state: on a CVODES
+    # trajectory (tolerance 1e-9) it finds only that tolerance; with one state perturbed
+    # it finds the perturbation in the interval that ends there, and nothing before.
+    hill = get_hill("okurayama")
+    s = simulate_fixed_posture(model, hill, t_max=1.0)
+    sim = Simulator(model, hill)
+    E = interval_errors(sim, s.t, s.x, s.u, (0.0, 0.0))
+    assert E.shape == (len(s.t) - 1, s.x.shape[1]) and np.abs(E).max() < 1e-6
+    X = s.x.copy()
+    X[5, 2] += 1e-3  # pitch at the 6th sample
+    E = interval_errors(sim, s.t, X, s.u, (0.0, 0.0))
+    assert abs(E[4, 2] + 1e-3) < 1e-6 and np.abs(E[:4]).max() < 1e-6
