@@ -90,6 +90,7 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
         if progress is not None:
             progress(entry)
 
+    ocp = _ocp(request.jumper, request.hill, settings)
     earlier = None
     if warm_start is not None:
         earlier = (warm_start.t - warm_start.t[0], _state_matrix(warm_start),
@@ -103,7 +104,6 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
             csol = coarse.solve(coarse.pack(*guess, wind=wind), x0, wind, report, should_stop)
             if csol.stats["success"] or csol.stats["status"] == "Solved_To_Acceptable_Level":
                 earlier = (csol.t, csol.X, csol.U, csol.T)
-    ocp = _ocp(request.jumper, request.hill, settings)
     w0, start = ocp.warm(*earlier, wind=wind) if earlier else (ocp.pack(*guess, wind=wind), "cold")
     sol = ocp.solve(w0, x0, wind, report, should_stop, start=start)
     sol.stats["total_time_s"] = time.perf_counter() - t_start
@@ -112,7 +112,7 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
         sim = _simulator(request.jumper, request.hill)
         result.replay = jsonable(replay_check(sim, result.t, sol.X[0], result.excitations, wind,
                                               result.jump_length, result.flight_time))
-        e = local_errors(ocp, sim, sol, wind) if ocp.ndi else np.full(1, np.nan)
+        e = local_errors(ocp, sim, sol, wind)
         if np.isfinite(e).any():
             k = int(np.nanargmax(e))
             result.replay.update(local_error_max=float(e[k]), local_error_at_s=float(result.t[k]))

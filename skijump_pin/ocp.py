@@ -333,14 +333,14 @@ class FlightOCP:
         x0, wind = p[:nx], p[nx:]
         windK = ca.repmat(wind, 1, Kf)
         # Control interval H; collocation intervals h: a number on a uniform mesh, else a
-        # row (fractions of T, see state_times).  The uniform case keeps the arithmetic of
+        # row (fractions of T, see state_fractions).  The uniform case keeps the arithmetic of
         # the uniform transcription bit for bit: the L-BFGS iterations are that sensitive
-        # (h as T * diff(state_times) instead of T / Kf moved the default from 188 + 97
+        # (h as T * diff(state_fractions) instead of T / Kf moved the default from 188 + 97
         # to 190 + 400 iterations).
         self._uniform = len(set(steps)) == 1
-        self._tfrac = state_times(steps)
+        self._tfrac = state_fractions(steps)
         H, h = T / K, (T / Kf if self._uniform else T * ca.DM(np.diff(self._tfrac)).T)
-        self._interp = control_interpolation(N, steps)
+        self._interp = control_interpolation(steps)
         A = ca.DM(self._interp)
         Ua, Ub = U @ A[:, :Kf], U @ A[:, 1:]  # excitations at the start and end of each collocation interval
         X = ca.diag(scale) @ Xs
@@ -406,7 +406,7 @@ class FlightOCP:
         J = -s.w_length * length / LENGTH_SCALE + s.w_effort * effort + s.w_smooth * smooth
 
         w = ca.vertcat(T, ca.vec(Xs), *[ca.vec(z) for z in Zs], ca.vec(U))
-        self._layout = (N, K, d, steps)
+        self._layout = (N, K, d)
         self._unpack = ca.Function("unpack", [w], [T, X, ca.horzcat(*Z) if Z else ca.MX(nx, 0), U])
         lo, hi = self._bounds()
         ulo, uhi = (0.0, 1.0) if self.ndi else (-5.0, 5.0)
@@ -433,7 +433,7 @@ class FlightOCP:
         """Decision vector from a trajectory (t from 0, X (n, nx), U (n or 1, nu)),
         interpolated linearly; on this problem's own state grid (an earlier result of
         it) the collocation points are recovered from its states (consistent_stages)."""
-        N, K, d, _ = self._layout
+        N, K, d = self._layout
         sch = scheme(self.settings.scheme)
         t = np.asarray(t, float) - t[0]
         tn, ts = np.linspace(0, T, N), self.state_times(T)
@@ -547,7 +547,7 @@ class FlightOCP:
         w = np.asarray(sol["x"]).ravel()
         T, X, _, U = (np.asarray(a) for a in self._unpack(w))
         T = float(np.asarray(T).ravel()[0])
-        N, K, _, steps = self._layout
+        N = self._layout[0]
         U = U @ self._interp  # on the state nodes (exact: linear)
         s = self.settings
         stats = {"status": st.get("return_status", "unknown"), "success": bool(st.get("success", False)),
@@ -556,7 +556,7 @@ class FlightOCP:
                  "effort": float(self.effort_fn(w)), "smoothness": float(self.smooth_fn(w)),
                  "n_variables": self.nw, "n_constraints": self.g.numel(),
                  "formulation": self.settings.formulation, "scheme": self.settings.scheme, "nodes": N,
-                 "substeps": s.substeps, "mesh": list(steps) if s.mesh is not None else None,
+                 "substeps": s.substeps, "mesh": list(s.mesh) if s.mesh is not None else None,
                  "start": start, "build_time_s": t0 - t_build,
                  "t_proc_total_s": float(st.get("t_proc_total", float("nan"))) if "t_proc_total" in st else None}
         return OcpSolution(self.state_times(T), X.T, U.T, T, stats, cb.log)
@@ -593,23 +593,18 @@ def _muscle_row(j: int, name: str) -> int:
     return 2 * flight.NQ + muscles.MUSCLE_STATES_PER_JOINT * j + muscles.STATE_NAMES.index(name)
 
 
-def _steps(N: int, steps) -> tuple:
-    return (steps,) * (N - 1) if isinstance(steps, int) else tuple(steps)
-
-
-def state_times(steps) -> np.ndarray:
+def state_fractions(steps) -> np.ndarray:
     """State node times as fractions of the flight time T: control interval k (of
     len(steps), all of length 1/K) split into steps[k] equal collocation intervals."""
     K = len(steps)
     return np.concatenate([[0.0]] + [(k + np.arange(1, m + 1) / m) / K for k, m in enumerate(steps)])
 
 
-def control_interpolation(N: int, steps) -> np.ndarray:
-    """(N, sum(steps) + 1) matrix A: excitations at N control nodes times A are their
-    piecewise-linear values at the state nodes, steps[k] (or steps, a number, each)
-    collocation intervals in control interval k."""
-    steps = _steps(N, steps)
-    A = np.zeros((N, sum(steps) + 1))
+def control_interpolation(steps) -> np.ndarray:
+    """(N, sum(steps) + 1) matrix A, N = len(steps) + 1: excitations at the N control nodes
+    times A are their piecewise-linear values at the state nodes, steps[k] collocation
+    intervals in control interval k (OcpSettings.steps)."""
+    A = np.zeros((len(steps) + 1, sum(steps) + 1))
     A[0, 0] = 1.0
     i = 1
     for k, m in enumerate(steps):

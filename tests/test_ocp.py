@@ -12,7 +12,7 @@ from skijump_pin import flight
 from skijump_pin.collocation import SCHEMES, scheme
 from skijump_pin.hill import get_hill
 from skijump_pin.jobs import _model, default_request, optimise, write_outputs
-from skijump_pin.ocp import OcpSettings, control_interpolation, state_times
+from skijump_pin.ocp import OcpSettings, control_interpolation, state_fractions
 from skijump_pin.request import RequestError, Settings, Wind, parse_request
 from skijump_pin.results import Result, summary_table
 from skijump_pin.simulate import T0, Simulator
@@ -40,17 +40,17 @@ def test_collocation_schemes_integrate_polynomials(name):
 
 
 def test_control_interpolation_is_piecewise_linear():
-    A = control_interpolation(4, 3)  # 4 control nodes, 3 collocation intervals each
+    A = control_interpolation((3,) * 3)  # 4 control nodes, 3 collocation intervals each
     U = np.array([[0.0, 1.0, 0.5, 0.2]])
     assert A.shape == (4, 10)
     assert np.allclose(U @ A, np.interp(np.linspace(0, 3, 10), np.arange(4), U[0]))
-    assert np.array_equal(control_interpolation(5, 1), np.eye(5))
+    assert np.array_equal(control_interpolation((1,) * 4), np.eye(5))
     # A graded mesh: control interval k split into steps[k]; the state nodes' times
     # (fractions of T) are where the same linear excitations are evaluated.
     steps = (3, 1, 2)
-    ts = state_times(steps)
+    ts = state_fractions(steps)
     assert np.allclose(ts * 3, [0, 1 / 3, 2 / 3, 1, 2, 2.5, 3])
-    assert np.allclose(U @ control_interpolation(4, steps), np.interp(ts * 3, np.arange(4), U[0]))
+    assert np.allclose(U @ control_interpolation(steps), np.interp(ts * 3, np.arange(4), U[0]))
 
 
 def test_a_graded_mesh_is_validated_and_solves():
@@ -64,7 +64,7 @@ def test_a_graded_mesh_is_validated_and_solves():
     r = optimise(default_request(settings=Settings(nodes=11)), print_level=0, mesh=steps)
     assert r.solver["status"] in OK and r.solver["mesh"] == list(steps) and r.settings["mesh"] == list(steps)
     T = r.flight_time - T0
-    assert np.allclose(r.t - T0, T * state_times(steps))
+    assert np.allclose(r.t - T0, T * state_fractions(steps))
     U = r.excitations
     assert np.allclose(U[1:3], U[0] + np.outer([1 / 3, 2 / 3], U[3] - U[0]), atol=1e-9)
     assert np.isfinite(r.replay["local_error_max"])
