@@ -13,7 +13,10 @@ loop, minus the optimised landing.
 Every variant runs the main job's pipeline: a 26-node solve of the same variant from the
 forward-simulated guess (the initial posture held by the muscles), then the fine grid
 from its interpolation, warm-started (ocp.START_OPTIONS; the variant "cold fine
-stage" uses IPOPT's default start there, as before).  The torque-driven guess is the same simulated motion with the
+stage" uses IPOPT's default start there, as before).  The default then refines as the
+main job does (mesh.py: control intervals with local error > 1e-4 split, solved again
+from the fine optimum; its "ref" columns, its build not timed); "no refinement" stops
+after the fine grid, as the other variants do.  The torque-driven guess is the same simulated motion with the
 joint torques the NDI law applied along it, so both formulations start from one
 physical trajectory.  Problems are built (and for jit compiled) before the timer starts.
 Medians over repeats, interleaved so load changes hit all variants alike.
@@ -23,15 +26,18 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
 
 from skijump_pin import flight
 from skijump_pin.hill import get_hill
-from skijump_pin.jobs import COARSE_NODES, coarse_settings, forward_guess
+from skijump_pin.jobs import COARSE_NODES, coarse_settings, forward_guess, local_errors
+from skijump_pin.mesh import refined_mesh
 from skijump_pin.model import load_model
-from skijump_pin.ocp import TORQUE_SCALE, FlightOCP, OcpSettings
+from skijump_pin.ocp import SUBSTEPS_MAX, TORQUE_SCALE, FlightOCP, OcpSettings
+from skijump_pin.request import DEFAULT_REFINE_TOL
 from skijump_pin.simulate import T0, Simulator, default_initial_x, replay_check
 
 OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -57,6 +63,7 @@ def main():
     base = dict(nodes=args.nodes, print_level=0, max_iter=args.max_iter, time_limit_s=3600.0)
     variants = {
         "ndi radau3 (default)": OcpSettings(**base),
+        "ndi radau3 no refinement": OcpSettings(**base),
         "ndi radau3 cold fine stage": OcpSettings(**base),
         "ndi radau3 MUMPS auto order": OcpSettings(mumps_pivot_order=7, **base),
         "ndi radau5": OcpSettings(scheme="radau5", **base),
@@ -76,6 +83,7 @@ def main():
     }
     # The main job starts the fine grid warm (ocp.START_OPTIONS) from the coarse optimum.
     cold_fine = {"ndi radau3 cold fine stage"}
+    refine = {"ndi radau3 (default)"}
     if args.only:
         keep = set(args.only.split(","))
         variants = {k: v for k, v in variants.items() if k in keep}
@@ -96,24 +104,38 @@ def main():
             else:
                 w0, how = fine.pack(*((c.t, c.X, c.U, c.T) if c.stats["status"] in OK else guess)), "cold"
             f = fine.solve(w0, x_init, start=how)
-            rows[name].append((c.stats["solve_time_s"], c.stats["iterations"], f.stats["solve_time_s"],
-                               f.stats["iterations"], f.stats["status"], f.stats["length_term"],
+            fine_s, fine_it = f.stats["solve_time_s"], f.stats["iterations"]
+            mesh = None
+            if name in refine and f.stats["status"] in OK:
+                mesh = refined_mesh(fine.settings.steps, local_errors(fine, sim, f, (0.0, 0.0)),
+                                    DEFAULT_REFINE_TOL, SUBSTEPS_MAX)
+            ref_s, ref_it = 0.0, 0
+            if mesh is not None:  # the refined problem depends on the fine optimum: built here, not timed
+                rocp = FlightOCP(model, hill, replace(fine.settings, mesh=mesh))
+                rocp.solver("warm")
+                w0, how = rocp.warm(f.t, f.X, f.U, f.T)
+                r = rocp.solve(w0, x_init, start=how)
+                ref_s, ref_it = r.stats["solve_time_s"], r.stats["iterations"]
+                f = r if r.stats["status"] in OK else f
+            rows[name].append((c.stats["solve_time_s"], c.stats["iterations"], fine_s, fine_it, ref_s, ref_it,
+                               f.stats["status"], f.stats["length_term"],
                                replay_check(sim, T0 + f.t, f.X[0], f.U, (0.0, 0.0), f.stats["length_term"],
                                             T0 + f.T)["landing_error_m"] if fine.ndi else float("nan")))
-            print(f"{name}: coarse {rows[name][-1][0]:.1f} s / {rows[name][-1][1]} it, fine "
-                  f"{rows[name][-1][2]:.1f} s / {rows[name][-1][3]} it, {f.stats['status']}", flush=True)
+            print(f"{name}: coarse {c.stats['solve_time_s']:.1f} s / {c.stats['iterations']} it, fine "
+                  f"{fine_s:.1f} s / {fine_it} it, refined {ref_s:.1f} s / {ref_it} it, {f.stats['status']}", flush=True)
     print(f"\nflight OCP, {args.nodes} nodes after a {COARSE_NODES}-node start, median of {args.repeats} "
           "(build time excluded)")
     head = (f"{'variant':<26} {'build s':>8} {'coarse s':>9} {'it':>5} {'fine s':>8} {'it':>5} {'s/it':>6} "
-            f"{'total s':>8} {'ratio':>6} {'length m':>9} {'replay m':>9}  status")
+            f"{'ref s':>6} {'it':>4} {'total s':>8} {'ratio':>6} {'length m':>9} {'replay m':>9}  status")
     print(head)
-    med = {k: statistics.median(r[0] + r[2] for r in rs) for k, rs in rows.items()}
-    ref = med.get("ndi radau3 (default)")
+    med = {k: statistics.median(r[0] + r[2] + r[4] for r in rs) for k, rs in rows.items()}
+    base_total = med.get("ndi radau3 (default)")
     for name, rs in rows.items():
-        m = [statistics.median(r[i] for r in rs) for i in range(4)]
-        ratio = f"{med[name] / ref:6.2f}" if ref else "     -"
+        m = [statistics.median(r[i] for r in rs) for i in range(6)]
+        ratio = f"{med[name] / base_total:6.2f}" if base_total else "     -"
         print(f"{name:<26} {problems[name][2]:8.1f} {m[0]:9.1f} {m[1]:5.0f} {m[2]:8.1f} {m[3]:5.0f} "
-              f"{m[2] / max(m[3], 1):6.2f} {med[name]:8.1f} {ratio} {rs[-1][5]:9.2f} {rs[-1][6]:+9.2f}  {rs[-1][4]}")
+              f"{m[2] / max(m[3], 1):6.2f} {m[4]:6.1f} {m[5]:4.0f} {med[name]:8.1f} {ratio} {rs[-1][7]:9.2f} "
+              f"{rs[-1][8]:+9.2f}  {rs[-1][6]}")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ import json
 import sys
 
 from .anthropometry import Anthropometry
-from .request import DEFAULT_SUBSTEPS
+from .request import DEFAULT_REFINE_TOL, DEFAULT_SUBSTEPS
 
 
 def _jumper_args(p: argparse.ArgumentParser) -> None:
@@ -34,7 +34,8 @@ def cmd_model(args) -> int:
 def _request(args):
     from .request import parse_request
 
-    settings = {"nodes": args.nodes, "scheme": args.scheme, "substeps": args.substeps, "max_iter": args.max_iter}
+    settings = {"nodes": args.nodes, "scheme": args.scheme, "substeps": args.substeps, "max_iter": args.max_iter,
+                "refine_tol": args.refine_tol}
     weights = {k: w for k, w in (("length", args.w_length), ("effort", args.w_effort),
                                                     ("smooth", args.w_smooth)) if w is not None}
     if weights:
@@ -98,12 +99,15 @@ def _job_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheme", default="radau3", help="radau3 (default), radau5, legendre3 or trapezoidal")
     p.add_argument("--substeps", type=int, default=DEFAULT_SUBSTEPS,
                    help=f"collocation intervals per control interval (default {DEFAULT_SUBSTEPS})")
+    p.add_argument("--refine-tol", type=float, default=DEFAULT_REFINE_TOL,
+                   help="split the control intervals whose local error (scaled) exceeds this and solve "
+                        f"again (default {DEFAULT_REFINE_TOL:g}; 0: off)")
     p.add_argument("--w-length", type=float, default=None, help="weight of the jump length (default 1)")
     p.add_argument("--w-effort", type=float, default=None, help="weight of the control effort (default 1)")
     p.add_argument("--w-smooth", type=float, default=None,
                    help="weight of the excitation-rate penalty (default 0.01)")
     p.add_argument("--time-limit", type=float, default=1800.0,
-                   help="IPOPT wall-time limit per solve, s (1..3600; default 1800)")
+                   help="wall-time budget of the job (all its solves), s (1..3600; default 1800)")
     p.add_argument("--max-iter", type=int, default=3000, help="IPOPT iteration limit")
     p.add_argument("--initial", default=None,
                    help='initial-state overrides as JSON, e.g. \'{"torso_pitch_deg": 18}\'')

@@ -18,7 +18,8 @@ from . import flight
 from .anthropometry import Anthropometry
 from .hill import get_hill
 from .model import load_model
-from .ocp import FlightOCP, OcpSettings, OcpSolution
+from .mesh import refined_mesh
+from .ocp import SUBSTEPS_MAX, FlightOCP, OcpSettings, OcpSolution
 from .request import JumpRequest, Settings, Wind
 from .results import SUMMARY_FILE, TIMESERIES_FILE, Result, jsonable, landing_metrics, summary_table
 from .simulate import T0, Simulator, default_initial_x, interval_errors, replay_check
@@ -90,6 +91,26 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
         if progress is not None:
             progress(entry)
 
+    # time_limit_s is the budget of the whole job (problem builds and all its solves:
+    # coarse start, fine grid, refinement), so a service job ends before its hard wall
+    # limit (time_limit_s + grace): the iteration callback stops IPOPT once it is spent.
+    deadline = t_start + settings.time_limit_s
+
+    def cancelled():
+        return should_stop is not None and should_stop()
+
+    def stop():
+        return cancelled() or time.perf_counter() > deadline
+
+    def solve(problem: FlightOCP, w0, start) -> OcpSolution:
+        sol = problem.solve(w0, x0, wind, report, stop, start=start)
+        if sol.stats["status"] == "User_Requested_Stop" and not cancelled():
+            sol.stats.update(status="Maximum_WallTime_Exceeded",
+                             message=f"the job's time limit of {settings.time_limit_s:g} s was reached")
+        return sol
+
+    if warm_start is not None and request.settings.refine_tol > 0 and settings.mesh is None:
+        settings = _earlier_mesh(settings, warm_start)
     ocp = _ocp(request.jumper, request.hill, settings)
     earlier = None
     if warm_start is not None:
@@ -101,24 +122,67 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
             # Mesh continuation: the coarse problem turns the (poor) simulated guess into
             # a near-optimal one cheaply; the fine grid starts from its interpolation.
             coarse = _ocp(request.jumper, request.hill, coarse_settings(settings))
-            csol = coarse.solve(coarse.pack(*guess, wind=wind), x0, wind, report, should_stop)
-            if csol.stats["success"] or csol.stats["status"] == "Solved_To_Acceptable_Level":
+            csol = solve(coarse, coarse.pack(*guess, wind=wind), "cold")
+            if _converged(csol):
                 earlier = (csol.t, csol.X, csol.U, csol.T)
     w0, start = ocp.warm(*earlier, wind=wind) if earlier else (ocp.pack(*guess, wind=wind), "cold")
-    sol = ocp.solve(w0, x0, wind, report, should_stop, start=start)
+    sol = solve(ocp, w0, start)
+    sim = _simulator(request.jumper, request.hill)
+    e, refinement = None, None
+    tol = request.settings.refine_tol
+    if tol > 0 and settings.mesh is None and _converged(sol) and not stop():
+        e = local_errors(ocp, sim, sol, wind)  # about 0.5 s at 101 nodes
+        mesh = refined_mesh(settings.steps, e, tol, SUBSTEPS_MAX)
+        if mesh is not None:
+            fine = replace(settings, mesh=mesh)
+            rocp = _ocp(request.jumper, request.hill, fine)
+            w0, start = rocp.warm(sol.t, sol.X, sol.U, sol.T, wind=wind)
+            rsol = solve(rocp, w0, start)
+            refinement = {"tol": tol, "control_intervals_split": sum(a != b for a, b in zip(mesh, settings.steps)),
+                          "collocation_intervals": sum(mesh), "status": rsol.stats["status"],
+                          "iterations": rsol.stats["iterations"], "solve_time_s": rsol.stats["solve_time_s"],
+                          "adopted": _converged(rsol),
+                          "uniform": {"status": sol.stats["status"], "start": sol.stats["start"],
+                                      "iterations": sol.stats["iterations"],
+                                      "solve_time_s": sol.stats["solve_time_s"],
+                                      "local_error_max": float(np.nanmax(e)) if np.isfinite(e).any() else None}}
+            if refinement["adopted"]:
+                sol, ocp, settings = rsol, rocp, fine
+                e = local_errors(ocp, sim, sol, wind)
+            else:  # keep the uniform optimum; the refined attempt's diagnostics stay in the result
+                refinement["message"] = "the refined problem did not converge: the uniform-mesh optimum is returned"
     sol.stats["total_time_s"] = time.perf_counter() - t_start
+    if refinement is not None:
+        sol.stats["refinement"] = refinement
     result = make_result(model, hill, request, settings, sol, iterations)
     try:  # about 1.5 s: how far the discretised optimum is from the simulated jump
-        sim = _simulator(request.jumper, request.hill)
         result.replay = jsonable(replay_check(sim, result.t, sol.X[0], result.excitations, wind,
                                               result.jump_length, result.flight_time))
-        e = local_errors(ocp, sim, sol, wind)
+        if e is None:
+            e = local_errors(ocp, sim, sol, wind)
         if np.isfinite(e).any():
             k = int(np.nanargmax(e))
             result.replay.update(local_error_max=float(e[k]), local_error_at_s=float(result.t[k]))
-    except RuntimeError as e:  # CVODES gave up (a failed solve's state): say so, never raise
-        result.replay = {"landed": False, "error": f"{type(e).__name__}: {e}"[:500]}
+    except RuntimeError as err:  # CVODES gave up (a failed solve's state): say so, never raise
+        result.replay = {"landed": False, "error": f"{type(err).__name__}: {err}"[:500]}
     return result
+
+
+def _earlier_mesh(settings: OcpSettings, earlier: Result) -> OcpSettings:
+    """A refined earlier result of this grid restarts on its own state mesh (so IPOPT
+    resumes at its optimum instead of re-solving from an interpolation and refining
+    again); any other earlier mesh is ignored (the problem's own mesh is used)."""
+    mesh = (earlier.settings or {}).get("mesh")
+    if not mesh:
+        return settings
+    try:
+        return replace(settings, mesh=tuple(mesh))
+    except (TypeError, ValueError):  # another node count, or not a mesh at all
+        return settings
+
+
+def _converged(sol: OcpSolution) -> bool:
+    return bool(sol.stats["success"]) or sol.stats["status"] == "Solved_To_Acceptable_Level"
 
 
 @functools.lru_cache(maxsize=8)

@@ -56,6 +56,12 @@ NODES_RANGE = (11, 301)
 DEFAULT_NODES = 101  # the paper: 101 linearly spaced points
 SUBSTEPS_RANGE = (1, 4)  # collocation intervals per control interval (= ocp.SUBSTEPS_MAX)
 DEFAULT_SUBSTEPS = 1
+# Local-error tolerance of the one-pass mesh refinement (mesh.py, jobs.optimise): control
+# intervals whose scaled local error exceeds it are split in two and the problem is solved
+# again from the uniform optimum; 0 turns it off.  1e-4 makes the default's open-loop
+# replay land +0.68 m from the optimised landing (+1.01 m unrefined; issue 4 notes).
+REFINE_TOL_RANGE = (0.0, 0.1)
+DEFAULT_REFINE_TOL = 1e-4
 WIND_RANGE = (-5.0, 5.0)  # m/s, each component
 TIME_LIMIT_RANGE = (1.0, 600.0)  # s
 DEFAULT_TIME_LIMIT = 300.0
@@ -106,6 +112,7 @@ class Settings:
     initial: Mapping[str, float] = field(default_factory=lambda: types.MappingProxyType({}))
     time_limit_s: float = DEFAULT_TIME_LIMIT
     max_iter: int = DEFAULT_MAX_ITER
+    refine_tol: float = DEFAULT_REFINE_TOL
 
 
 @dataclass(frozen=True)
@@ -143,6 +150,7 @@ class JumpRequest:
                             if v is not None},
                 "initial": {k: float(s.initial[k]) for k in sorted(s.initial)},
                 "time_limit_s": float(s.time_limit_s), "max_iter": s.max_iter,
+                "refine_tol": float(s.refine_tol),
             },
         }
         if self.warm_start is not None:  # part of the hash: another start may find another optimum
@@ -298,7 +306,8 @@ def _parse_hill(v):
 
 
 def _parse_settings(v) -> Settings:
-    v = _obj(v, "settings", {"nodes", "scheme", "substeps", "weights", "initial", "time_limit_s", "max_iter"})
+    v = _obj(v, "settings", {"nodes", "scheme", "substeps", "weights", "initial", "time_limit_s", "max_iter",
+                               "refine_tol"})
     kw = {}
     if "nodes" in v:
         kw["nodes"] = _num(v["nodes"], "settings.nodes", *NODES_RANGE, integer=True)
@@ -319,6 +328,8 @@ def _parse_settings(v) -> Settings:
         kw["time_limit_s"] = _num(v["time_limit_s"], "settings.time_limit_s", *TIME_LIMIT_RANGE, "s")
     if "max_iter" in v:
         kw["max_iter"] = _num(v["max_iter"], "settings.max_iter", *MAX_ITER_RANGE, integer=True)
+    if "refine_tol" in v:
+        kw["refine_tol"] = _num(v["refine_tol"], "settings.refine_tol", *REFINE_TOL_RANGE)
     return Settings(**kw)
 
 

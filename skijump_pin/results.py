@@ -290,8 +290,13 @@ def summary_table(result: Result) -> str:
                                         f"{r.replay.get('local_error_at_s', float('nan')):.2f} s"))
     mesh = (r.settings or {}).get("mesh")
     if mesh:
-        split = [m for m in mesh if m > 1]
+        split = [m for m in mesh if m > min(mesh)]
         rows.append(("state mesh", f"{sum(mesh)} intervals: {len(split)} of {len(mesh)} control intervals split"))
+    ref = (s or {}).get("refinement")
+    if ref:
+        rows.append(("mesh refinement", f"{ref['control_intervals_split']} control intervals with local error > "
+                                        f"{ref['tol']:.0e} split: {ref['iterations']} iterations, {ref['status']}"
+                                        + (" (adopted)" if ref.get("adopted") else " (not adopted: uniform mesh kept)")))
     if s:
         status = s.get("status", "?")
         ok = s.get("success")

@@ -12,6 +12,7 @@ from skijump_pin import flight
 from skijump_pin.collocation import SCHEMES, scheme
 from skijump_pin.hill import get_hill
 from skijump_pin.jobs import _model, default_request, optimise, write_outputs
+from skijump_pin.mesh import refined_mesh
 from skijump_pin.ocp import OcpSettings, control_interpolation, state_fractions
 from skijump_pin.request import RequestError, Settings, Wind, parse_request
 from skijump_pin.results import Result, summary_table
@@ -19,11 +20,12 @@ from skijump_pin.simulate import T0, Simulator
 
 OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 FAST = 21  # nodes for the tests that compare solves (the paper's 101 in the slow test)
+UNIFORM = dict(refine_tol=0.0)  # the single uniform-mesh solve (no local-error refinement)
 
 
 @pytest.fixture(scope="module")
 def calm():
-    return optimise(default_request(settings=Settings(nodes=FAST)), print_level=0)
+    return optimise(default_request(settings=Settings(nodes=FAST, **UNIFORM)), print_level=0)
 
 
 @pytest.mark.parametrize("name", SCHEMES)
@@ -70,8 +72,40 @@ def test_a_graded_mesh_is_validated_and_solves():
     assert np.isfinite(r.replay["local_error_max"])
 
 
+def test_refined_mesh_splits_the_control_intervals_above_the_tolerance():
+    # One local error per collocation interval; a control interval is split (its
+    # collocation intervals doubled, capped) when any of its own errors exceeds tol.
+    assert refined_mesh((1, 1, 1), [1e-3, 1e-5, 2e-4], 1e-4, 4) == (2, 1, 2)
+    assert refined_mesh((2, 1), [1e-5, 1e-3, 1e-5], 1e-4, 4) == (4, 1)
+    assert refined_mesh((4, 1), [1e-3, 0, 0, 0, 1e-5], 1e-4, 4) is None  # capped: nothing changes
+    assert refined_mesh((1, 1), [np.nan, 1e-6], 1e-4, 4) == (2, 1)  # not integrated: not resolved
+    assert refined_mesh((1, 1), [1e-6, 1e-6], 1e-4, 4) is None
+    with pytest.raises(ValueError, match="3 values for 2"):
+        refined_mesh((1, 1), [0, 0, 0], 1e-4, 4)
+
+
+def test_refinement_splits_where_the_local_error_is_large_and_warm_starts_on_its_mesh(tmp_path):
+    # The default job measures each interval's local error after the uniform solve,
+    # splits the control intervals above settings.refine_tol and solves again from
+    # that optimum; the result is on the refined mesh and says what was done.
+    r = optimise(default_request(settings=Settings(nodes=11)), print_level=0)
+    ref = r.solver["refinement"]
+    assert ref["adopted"] and r.solver["status"] in OK and ref["status"] == r.solver["status"]
+    assert ref["uniform"]["status"] in OK and ref["uniform"]["local_error_max"] > ref["tol"]
+    mesh = r.settings["mesh"]
+    assert len(mesh) == 10 and set(mesh) <= {1, 2} and sum(m == 2 for m in mesh) == ref["control_intervals_split"] > 0
+    assert len(r.t) == sum(mesh) + 1 == ref["collocation_intervals"] + 1
+    assert r.replay["local_error_max"] < ref["uniform"]["local_error_max"]
+    assert "mesh refinement" in summary_table(r) and "state mesh" in summary_table(r)
+    # Restarted from its files, the refined result resumes on its own mesh, at its optimum.
+    r.save(tmp_path)
+    warm = optimise(default_request(settings=Settings(nodes=11)), print_level=0, warm_start=Result.load(tmp_path))
+    assert warm.solver["start"] == "resume" and warm.settings["mesh"] == mesh and "refinement" not in warm.solver
+    assert warm.solver["status"] in OK and warm.jump_length == pytest.approx(r.jump_length, abs=0.05)
+
+
 def test_substeps_refine_the_state_mesh_under_linear_controls():
-    r = optimise(default_request(settings=Settings(nodes=11, substeps=2)), print_level=0)
+    r = optimise(default_request(settings=Settings(nodes=11, substeps=2, **UNIFORM)), print_level=0)
     assert r.solver["status"] in OK and r.solver["substeps"] == 2
     assert len(r.t) == 21 and np.allclose(np.diff(r.t), r.t[1] - r.t[0])
     # The excitations are still linear over each of the 10 control intervals.
@@ -116,22 +150,22 @@ def test_second_half_replays_to_the_optimised_landing(model, calm):
 
 @pytest.fixture(scope="module")
 def default_result():
-    # The default case; it takes about a minute here (26-node start ~15 s, then ~100
-    # L-BFGS iterations on 101 nodes, warm), more on a loaded machine, so the wall-time
-    # limit is raised past a request's 600 s.
+    # The default case, as the main job runs it: a 26-node start (~15 s), ~100 L-BFGS
+    # iterations on 101 nodes (~35 s), then the take-off intervals whose local error
+    # exceeds 1e-4 split and ~50 more (~30 s), plus ~30 s to build each problem; more on a
+    # loaded machine, so the wall-time limit is raised past a request's 600 s.
     return optimise(default_request(), print_level=0, time_limit_s=1800.0)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="at the 1 m edge: measured 116.65 m replayed vs 115.65 m optimised "
-                   "at 101 nodes (201 nodes: 0.24 m); the muscles cross their force-velocity and tendon "
-                   "switches inside the 40 ms intervals of the first half second, and the pitch-unstable "
-                   "flight amplifies those defects")
 def test_replayed_controls_reproduce_the_trajectory(default_result):
     # The optimised excitations of the default (101-node) problem, piecewise linear as
     # optimised, replayed open loop through the simulator (CVODES, 1e-9) from the first
-    # state: every result carries this check (simulate.replay_check).
+    # state: every result carries this check (simulate.replay_check).  Measured +0.68 m
+    # on the refined mesh (9 take-off control intervals split); the uniform 101-node
+    # optimum alone lands +1.01 m off, at the edge of the 1 m.
     rp = default_result.replay
+    assert default_result.solver["refinement"]["adopted"]
     assert rp["landed"]
     assert abs(rp["landing_error_m"]) < 1.0
     assert abs(rp["flight_time_error_s"]) < 0.1
@@ -140,13 +174,15 @@ def test_replayed_controls_reproduce_the_trajectory(default_result):
 @pytest.mark.slow
 def test_replay_error_shrinks_with_the_mesh(calm, default_result):
     # The replay measures the discretisation, so it converges with the mesh: measured
-    # -20.3 m at 21 nodes (the optimiser exploits the coarse grid's defects), +1.0 m at 101.
+    # -20.3 m at 21 nodes (the optimiser exploits the coarse grid's defects), +0.68 m at
+    # 101 refined.
     assert default_result.replay["landed"]
     assert abs(default_result.replay["landing_error_m"]) < abs(calm.replay["landing_error_m"]) / 4
     # So do the local errors (each interval integrated again from its start state), and
-    # the largest sits in the take-off transient: measured 6.5e-3 (scaled) at 0.51 s at
-    # 101 nodes, where replays from successive nodes put the whole replay error.
-    assert default_result.replay["local_error_max"] < calm.replay["local_error_max"] / 4
+    # the largest sits in the take-off transient: measured 6.5e-3 (scaled) at 0.51 s on
+    # the uniform 101 nodes, 5.5e-4 at 0.55 s refined (21 nodes uniform: ~5e-2).
+    ref = default_result.solver["refinement"]
+    assert default_result.replay["local_error_max"] < ref["uniform"]["local_error_max"] < calm.replay["local_error_max"] / 4
     assert default_result.replay["local_error_at_s"] < 1.0
 
 
@@ -169,8 +205,8 @@ def test_result_reports_its_open_loop_replay(model, calm):
 
 
 def test_headwind_lengthens_and_tailwind_shortens(calm):
-    head = optimise(default_request(wind=Wind(u=-3.0), settings=Settings(nodes=FAST)), print_level=0)
-    tail = optimise(default_request(wind=Wind(u=3.0), settings=Settings(nodes=FAST)), print_level=0)
+    head = optimise(default_request(wind=Wind(u=-3.0), settings=Settings(nodes=FAST, **UNIFORM)), print_level=0)
+    tail = optimise(default_request(wind=Wind(u=3.0), settings=Settings(nodes=FAST, **UNIFORM)), print_level=0)
     assert head.solver["success"] and tail.solver["success"]
     assert head.jump_length > calm.jump_length > tail.jump_length
 
@@ -202,7 +238,7 @@ def test_warm_start_from_an_earlier_result(tmp_path, calm):
     # optimum (its collocation points recovered from its states): IPOPT's resume options
     # keep it there (few iterations, the same jump).
     calm.save(tmp_path)
-    warm = optimise(default_request(settings=Settings(nodes=FAST)), print_level=0,
+    warm = optimise(default_request(settings=Settings(nodes=FAST, **UNIFORM)), print_level=0,
                     warm_start=Result.load(tmp_path))
     assert warm.solver["status"] in OK and warm.solver["start"] == "resume" and calm.solver["start"] == "cold"
     assert warm.solver["iterations"] < calm.solver["iterations"] / 2
@@ -240,6 +276,15 @@ def test_unsolvable_problem_returns_status_not_exception():
     assert r.solver["status"] == "Maximum_Iterations_Exceeded" and not r.solver["success"]
     assert r.solver["iterations"] == 2 and len(r.iterations) >= 2
     assert np.isfinite(r.jump_length)
+
+
+def test_time_limit_is_the_whole_jobs_budget():
+    # A 21-node solve takes 10-25 s here: with a 1 s budget the job stops IPOPT at its
+    # first iterations and still returns a result that says why (no refinement after it).
+    r = optimise(default_request(settings=Settings(nodes=FAST, time_limit_s=1.0)), print_level=0)
+    assert r.solver["status"] == "Maximum_WallTime_Exceeded" and not r.solver["success"]
+    assert "time limit of 1 s" in r.solver["message"] and "refinement" not in r.solver
+    assert r.solver["iterations"] < 20 and np.isfinite(r.jump_length)
 
 
 @pytest.mark.slow

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from skijump_pin.request import MAX_PAYLOAD_BYTES, JumpRequest, RequestError, parse_request
+from skijump_pin.request import DEFAULT_REFINE_TOL, MAX_PAYLOAD_BYTES, JumpRequest, RequestError, parse_request
 
 GOOD = {"jumper": {"mass": 70, "height": 1.84}, "hill": "okurayama"}
 
@@ -28,6 +28,12 @@ def test_substeps_round_trip_and_change_the_hash():
     r = parse_request({**GOOD, "settings": {"substeps": 2}})
     assert r.settings.substeps == 2 and parse_request(r.to_dict()) == r
     assert parse_request(GOOD).settings.substeps == 1 and r.hash != parse_request(GOOD).hash
+
+
+def test_refine_tol_round_trips_and_changes_the_hash():
+    r = parse_request({**GOOD, "settings": {"refine_tol": 0}})
+    assert r.settings.refine_tol == 0.0 and parse_request(r.to_dict()) == r
+    assert parse_request(GOOD).settings.refine_tol == DEFAULT_REFINE_TOL and r.hash != parse_request(GOOD).hash
 
 
 def test_hash_ignores_request_id_and_formatting():
@@ -60,6 +66,8 @@ def test_hill_data_dict():
     ({**GOOD, "settings": {"scheme": "rk4"}}, "settings.scheme", "radau3"),
     ({**GOOD, "settings": {"substeps": 5}}, "settings.substeps", "1..4"),
     ({**GOOD, "settings": {"substeps": 1.5}}, "settings.substeps", "integer"),
+    ({**GOOD, "settings": {"refine_tol": -1e-4}}, "settings.refine_tol", "0..0.1"),
+    ({**GOOD, "settings": {"refine_tol": "1e-4"}}, "settings.refine_tol", "number"),
     ({**GOOD, "settings": {"weights": {"smooth": -0.1}}}, "settings.weights.smooth", "0..1000"),
     ({**GOOD, "settings": {"weights": {"rate": 1}}}, "settings.weights.rate", "allowed keys"),
     ({**GOOD, "settings": {"time_limit_s": 0.5}}, "settings.time_limit_s", "1..600"),

@@ -23,7 +23,9 @@ from skijump_pin.request import parse_request
 
 JOB = os.environ.get("SKIJUMP_SERVICE_JOB", DEFAULT_JOB)
 
-SMALL = {"nodes": 11, "max_iter": 500, "time_limit_s": 120}  # ~6 s solves
+# ~6 s solves; one uniform-mesh solve (the local-error refinement, on by default, is the
+# library's and is tested in test_ocp; here it would double every job's solve and build).
+SMALL = {"nodes": 11, "max_iter": 500, "time_limit_s": 120, "refine_tol": 0.0}
 LONG = {"nodes": 101, "max_iter": 3000, "time_limit_s": 600}  # minutes: killed mid-solve
 
 
@@ -148,6 +150,7 @@ BAD = [
     (_with(("settings",), {"weights": {"length": -1}}), "settings.weights.length"),
     (_with(("settings",), {"time_limit_s": 1e6}), "settings.time_limit_s"),
     (_with(("settings",), {"max_iter": 0}), "settings.max_iter"),
+    (_with(("settings",), {"refine_tol": 1.0}), "settings.refine_tol"),
     (_with(("settings",), {"initial": {"torso_pitch_deg": 400}}), "settings.initial.torso_pitch_deg"),
     (_with(("settings",), {"initial": {"rm -rf": 1}}), "settings.initial.rm -rf"),
     (_with(("request_id",), "../../etc/passwd"), "request_id"),
