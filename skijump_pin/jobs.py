@@ -162,7 +162,8 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
             e = local_errors(ocp, sim, sol, wind)
         if np.isfinite(e).any():
             k = int(np.nanargmax(e))
-            result.replay.update(local_error_max=float(e[k]), local_error_at_s=float(result.t[k]))
+            result.replay.update(local_error_max=float(e[k]), local_error_at_s=float(result.t[k]),
+                                 local_errors=[float(x) if np.isfinite(x) else None for x in e])
     except RuntimeError as err:  # CVODES gave up (a failed solve's state): say so, never raise
         result.replay = {"landed": False, "error": f"{type(err).__name__}: {err}"[:500]}
     return result

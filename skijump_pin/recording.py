@@ -12,7 +12,9 @@ Entities (x downhill, y left, z up; metres):
   kinematics of ``result.q`` (the model's own geometry), ``skeleton`` a stick figure from
   ``result.frames`` and ``aero/<body>`` the aerodynamic forces as arrows at the centres
   of pressure;
-* ``/plots/{angles,rates,torques,activations,excitations,aero}/...``: time series;
+* ``/plots/{angles,rates,torques,activations,excitations,aero}/...``: time series, and
+  ``/plots/accuracy/local_error`` each collocation interval's local error (log10, at
+  the interval's start);
 * ``/solver/log``: the solver's per-iteration log and status as ``TextLog`` entries.
 
 The default blueprint shows the hill (3D), a close-up that follows the jumper, the time
@@ -57,7 +59,8 @@ def _blueprint() -> rrb.Blueprint:
                 rrb.Tabs(ts("Joint torques (N m)", "/plots/torques"),
                          ts("Activations", "/plots/activations"),
                          ts("Excitations", "/plots/excitations")),
-                ts("Aerodynamics (N)", "/plots/aero")),
+                rrb.Tabs(ts("Aerodynamics (N)", "/plots/aero"),
+                         ts("Local error (log10, scaled)", "/plots/accuracy"))),
             column_shares=[3, 2]),
         rrb.TimePanel(state="expanded"),
         collapse_panels=False,
@@ -177,6 +180,12 @@ def _log_series(rec, result: Result):
     _series(rec, "/plots/aero/drag", result.drag, t, "drag (N)", (140, 86, 75))
     for k, b in enumerate(BODIES):
         _series(rec, f"/plots/aero/{b}", np.linalg.norm(result.aero_forces[:, k], axis=1), t, f"|F| {b} (N)")
+    # Each collocation interval's local error (jobs.local_errors), at the interval's start:
+    # where the mesh resolves the dynamics and where the refinement split it.
+    e = np.array([np.nan if x is None else x for x in (result.replay or {}).get("local_errors") or []], float)
+    if len(e) == len(t) - 1:
+        _series(rec, "/plots/accuracy/local_error", np.log10(np.where(e > 0, e, np.nan)), t[:-1],
+                "log10 local error (scaled)", (214, 39, 40))
 
 
 def _log_solver(rec, result: Result, arrow_scale: float):

@@ -201,6 +201,7 @@ def test_result_reports_its_open_loop_replay(model, calm):
     assert "open-loop replay" in summary_table(calm)
     # It also reports its largest local error (jobs.local_errors) and where that is.
     assert 0 < rp["local_error_max"] < 1 and T0 <= rp["local_error_at_s"] < calm.flight_time
+    assert len(rp["local_errors"]) == len(calm.t) - 1 and max(rp["local_errors"]) == rp["local_error_max"]
     assert "local error" in summary_table(calm)
 
 
@@ -229,7 +230,7 @@ def test_results_round_trip_and_files(tmp_path, calm):
     if store is not None:
         text = str(store.summary()) if hasattr(store, "summary") else str(store)
         for entity in ("/world/hill", "/world/jumper", "/world/trajectory", "/world/trajectory/replay",
-                       "/plots", "/solver/log"):
+                       "/plots", "/plots/accuracy/local_error", "/solver/log"):
             assert entity in text, entity
 
 
