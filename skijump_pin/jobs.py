@@ -136,21 +136,11 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
         if mesh is not None:
             fine = replace(settings, mesh=mesh)
             rocp = _ocp(request.jumper, request.hill, fine)
-            w0, start = rocp.warm(sol.t, sol.X, sol.U, sol.T, wind=wind)
-            rsol = solve(rocp, w0, start)
-            refinement = {"tol": tol, "control_intervals_split": sum(a != b for a, b in zip(mesh, settings.steps)),
-                          "collocation_intervals": sum(mesh), "status": rsol.stats["status"],
-                          "iterations": rsol.stats["iterations"], "solve_time_s": rsol.stats["solve_time_s"],
-                          "adopted": _converged(rsol),
-                          "uniform": {"status": sol.stats["status"], "start": sol.stats["start"],
-                                      "iterations": sol.stats["iterations"],
-                                      "solve_time_s": sol.stats["solve_time_s"],
-                                      "local_error_max": float(np.nanmax(e)) if np.isfinite(e).any() else None}}
+            rsol = solve(rocp, *rocp.warm(sol.t, sol.X, sol.U, sol.T, wind=wind))
+            refinement = _refinement_report(tol, settings.steps, mesh, sol, e, rsol)
             if refinement["adopted"]:
                 sol, ocp, settings = rsol, rocp, fine
                 e = local_errors(ocp, sim, sol, wind)
-            else:  # keep the uniform optimum; the refined attempt's diagnostics stay in the result
-                refinement["message"] = "the refined problem did not converge: the uniform-mesh optimum is returned"
     sol.stats["total_time_s"] = time.perf_counter() - t_start
     if refinement is not None:
         sol.stats["refinement"] = refinement
@@ -167,6 +157,20 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
     except RuntimeError as err:  # CVODES gave up (a failed solve's state): say so, never raise
         result.replay = {"landed": False, "error": f"{type(err).__name__}: {err}"[:500]}
     return result
+
+
+def _refinement_report(tol, steps, mesh, uniform: OcpSolution, errors, refined: OcpSolution) -> dict:
+    """What the one-pass refinement did (summary.json solver.refinement, docs/service.md)."""
+    report = {"tol": tol, "control_intervals_split": sum(a != b for a, b in zip(mesh, steps)),
+              "collocation_intervals": sum(mesh), "status": refined.stats["status"],
+              "iterations": refined.stats["iterations"], "solve_time_s": refined.stats["solve_time_s"],
+              "adopted": _converged(refined),
+              "uniform": {"status": uniform.stats["status"], "start": uniform.stats["start"],
+                          "iterations": uniform.stats["iterations"], "solve_time_s": uniform.stats["solve_time_s"],
+                          "local_error_max": float(np.nanmax(errors)) if np.isfinite(errors).any() else None}}
+    if not report["adopted"]:  # the uniform optimum stays the result
+        report["message"] = "the refined problem did not converge: the uniform-mesh optimum is returned"
+    return report
 
 
 def _earlier_mesh(settings: OcpSettings, earlier: Result) -> OcpSettings:

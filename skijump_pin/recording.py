@@ -182,7 +182,7 @@ def _log_series(rec, result: Result):
         _series(rec, f"/plots/aero/{b}", np.linalg.norm(result.aero_forces[:, k], axis=1), t, f"|F| {b} (N)")
     # Each collocation interval's local error (jobs.local_errors), at the interval's start:
     # where the mesh resolves the dynamics and where the refinement split it.
-    e = np.array([np.nan if x is None else x for x in (result.replay or {}).get("local_errors") or []], float)
+    e = np.array((result.replay or {}).get("local_errors") or [], float)  # None (not integrated): NaN
     if len(e) == len(t) - 1:
         _series(rec, "/plots/accuracy/local_error", np.log10(np.where(e > 0, e, np.nan)), t[:-1],
                 "log10 local error (scaled)", (214, 39, 40))
