@@ -5,7 +5,9 @@ Variants: the NDI formulation as built (radau3, L-BFGS Hessian with history 6 fr
 nodes on, MUMPS with METIS ordering), the same with a cold fine stage and with MUMPS's
 automatic ordering, each other collocation scheme, two collocation intervals per control interval
 (substeps 2) and only in the take-off phase (a graded mesh), the longer L-BFGS history 30, the exact Hessian, CasADi code generation
-(jit) of the NLP functions, and the torque-driven formulation (Pinocchio ABA forward
+(jit) of the NLP functions, CasADi's own Jacobian of the whole NLP instead of the one
+assembled from one interval's (jacobian.py: the same matrix; the "build s" column shows
+what it costs), and the torque-driven formulation (Pinocchio ABA forward
 dynamics, joint torques as controls, no muscles/NDI).  The last column is the replay
 error of the NDI solutions: the landing of the optimised excitations integrated open
 loop, minus the optimised landing.
@@ -20,6 +22,12 @@ after the fine grid, as the other variants do.  The torque-driven guess is the s
 joint torques the NDI law applied along it, so both formulations start from one
 physical trajectory.  Problems are built (and for jit compiled) before the timer starts.
 Medians over repeats, interleaved so load changes hit all variants alike.
+
+IPOPT's iteration count is chaotic in the last digits of its start: the fine stage from
+the coarse optimum took 77..160 iterations when that start was scaled by 1 + 1e-10 x
+(standard normal noise) (8 draws).  `--perturb 1e-10` makes every repeat after the first
+such a draw (seeded by the repeat), so the medians are over that spread rather than one
+draw of it.
 """
 from __future__ import annotations
 
@@ -55,6 +63,8 @@ def main():
     p.add_argument("--repeats", type=int, default=1)
     p.add_argument("--max-iter", type=int, default=3000)
     p.add_argument("--only", default=None, help="comma-separated variant names")
+    p.add_argument("--perturb", type=float, default=0.0,
+                   help="relative noise on the simulated guess in repeats after the first (e.g. 1e-10)")
     args = p.parse_args()
     model, hill = load_model(), get_hill("okurayama")
     x0, u0 = default_initial_x()
@@ -76,6 +86,7 @@ def main():
         "ndi radau3 L-BFGS hist 30": OcpSettings(lbfgs_history=30, **base),
         "ndi radau3 exact Hessian": OcpSettings(hessian="exact", **base),
         "ndi radau3 jit (codegen)": OcpSettings(jit=True, **base),
+        "ndi radau3 CasADi Jacobian": OcpSettings(jacobian="casadi", **base),
         "torque ABA radau3": OcpSettings(formulation="torque", **base),
         # Effort of the torque problem is mean((tau / 100 N m)^2), not of excitations:
         # with weight 1 it stops in a local optimum near the guess (measured ~48 m).
@@ -95,9 +106,10 @@ def main():
         problems[name] = (coarse, fine, time.perf_counter() - t0)
         print(f"built {name} in {problems[name][2]:.1f} s", flush=True)
     rows = {k: [] for k in variants}
-    for _ in range(args.repeats):
+    for rep in range(args.repeats):
+        Xr = X * (1 + args.perturb * np.random.default_rng(rep).standard_normal(X.shape)) if rep else X
         for name, (coarse, fine, _) in problems.items():
-            guess, x_init = ((t, X, U, T), x0) if fine.ndi else (torque_guess(model, t, X, U) + (T,), x0[:14])
+            guess, x_init = ((t, Xr, U, T), x0) if fine.ndi else (torque_guess(model, t, Xr, U) + (T,), x0[:14])
             c = coarse.solve(coarse.pack(*guess), x_init)
             if c.stats["status"] in OK and name not in cold_fine:
                 w0, how = fine.warm(c.t, c.X, c.U, c.T)

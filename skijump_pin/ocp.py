@@ -32,7 +32,7 @@ from typing import Optional
 import casadi as ca
 import numpy as np
 
-from . import aerodynamics, flight, muscles
+from . import aerodynamics, flight, jacobian, muscles
 from .collocation import SCHEMES, scheme
 
 ALPHA_RANGE_DEG = aerodynamics.CALIBRATION_ALPHA_DEG  # ski angle of attack of the data
@@ -103,6 +103,10 @@ class OcpSettings:
     # default from the simulated guess took 13.9 s against 24.8 s with the automatic
     # choice (188 and 205 iterations), and AMD (0) or QAMD (6) were 3.5x slower per iteration.
     mumps_pivot_order: int = 5
+    # The constraint Jacobian: "blocks" assembles it from one collocation interval's
+    # (jacobian.py; the same matrix, built in seconds), "casadi" lets nlpsol derive it
+    # from the whole NLP (~30 s at 101 nodes).  A benchmark setting.
+    jacobian: str = "blocks"
 
     def __post_init__(self):
         lo, hi = NODES_RANGE
@@ -132,6 +136,8 @@ class OcpSettings:
             raise ValueError(f"time_limit_s must be in 1..3600, got {self.time_limit_s!r}")
         if self.hessian not in ("exact", "limited-memory"):
             raise ValueError(f"hessian must be 'exact' or 'limited-memory', got {self.hessian!r}")
+        if self.jacobian not in ("blocks", "casadi"):
+            raise ValueError(f"jacobian must be 'blocks' or 'casadi', got {self.jacobian!r}")
         if self.formulation not in ("ndi", "torque"):
             raise ValueError(f"formulation must be 'ndi' or 'torque', got {self.formulation!r}")
         mp = self.mumps_pivot_order
@@ -352,18 +358,10 @@ class FlightOCP:
             g.append(ca.vec(expr))
             lbg.append(np.zeros(expr.numel())), ubg.append(np.zeros(expr.numel()))
 
-        Xk, Xk1 = X[:, :Kf], X[:, 1:]
         Uk, Uk1 = U[:, :K], U[:, 1:]
-        if s.scheme == "trapezoidal":
-            fk, fk1 = fmap(Xk, Ua, windK), fmap(Xk1, Ub, windK)
-            eq(ca.diag(iscale) @ (Xk1 - Xk - _times_h(h / 2, fk + fk1)))
-        else:
-            for defect in _stage_defects(sch, fmap, Xk, Z, Ua, Ub, h, windK, iscale):
-                eq(defect)
-            xend = sch.D[0] * Xk
-            for r in range(d):
-                xend = xend + sch.D[r + 1] * Z[r]
-            eq(ca.diag(iscale) @ (Xk1 - xend))
+        # The defects come first in g, block by block (_defect_blocks relies on it).
+        for defect in _interval_defects(sch, fmap, X[:, :Kf], Z, X[:, 1:], Ua, Ub, h, windK, iscale):
+            eq(defect)
         if self.ndi:
             quad = self._activation_effort(sch, X, Z, h)
             self._initial_muscles_steady(eq, X, U, x0, iscale)
@@ -423,10 +421,51 @@ class FlightOCP:
         ws, ps = ca.SX.sym("w", w.numel()), ca.SX.sym("p", p.numel())
         Js, gs = nlp_fun(ws, ps)
         self.nlp = {"x": ws, "p": ps, "f": Js, "g": gs}
+        # The constraint Jacobian from one collocation interval's (jacobian.py): the same
+        # matrix in ~3 s instead of CasADi's ~30 s for the whole NLP at 101 nodes.
+        self._jac_g = (jacobian.constraint_jacobian(self._defect_blocks(sch, f), gs, ws, ps)
+                       if s.jacobian == "blocks" else None)
         self.length_fn = ca.Function("length", [w], [length])
         self.effort_fn = ca.Function("effort", [w], [effort])
         self.smooth_fn = ca.Function("smooth", [w], [smooth])
         self.nw = w.numel()
+
+    def _defect_blocks(self, sch, f) -> list:
+        """The collocation intervals' defects as jacobian.Blocks: one per kind of interval
+        (where its excitations start and end within their control interval), each a
+        function of the interval's own scaled variables, built as in _build so that
+        its Jacobian is CasADi's, entry for entry."""
+        nx, nu, d, steps = self.nx, self.nu, sch.d, self.settings.steps
+        K, Kf = len(steps), sum(steps)
+        Ns = Kf + 1
+        i, ix, iu = np.arange(Kf)[:, None], np.arange(nx), np.arange(nu)
+        kk = np.repeat(np.arange(K), steps)[:, None]  # control interval of each collocation interval
+        fa = np.concatenate([np.arange(m) / m for m in steps])  # its excitations' fractions
+        fb = np.concatenate([np.arange(1, m + 1) / m for m in steps])
+        offZ, offU = 1 + nx * Ns, 1 + nx * Ns + d * nx * Kf  # layout of w (see _build)
+        cols = np.hstack([1 + i * nx + ix] + [offZ + j * nx * Kf + i * nx + ix for j in range(d)]
+                         + [1 + (i + 1) * nx + ix, offU + kk * nu + iu, offU + (kk + 1) * nu + iu,
+                            np.zeros((Kf, 1), int)])
+        nblocks = d + 1 if d else 1
+        rows = np.hstack([b * nx * Kf + i * nx + ix for b in range(nblocks)])
+        scale, iscale = ca.DM(self.scales()), ca.DM(1.0 / self.scales())
+        dt = np.diff(self._tfrac)
+        blocks = []
+        for a, b in sorted(set(zip(fa, fb))):
+            sel = np.flatnonzero((fa == a) & (fb == b))
+            xs, xs1, T = ca.SX.sym("xs", nx), ca.SX.sym("xs1", nx), ca.SX.sym("T")
+            zs = [ca.SX.sym(f"z{j}", nx) for j in range(d)]
+            uk, uk1 = ca.SX.sym("uk", nu), ca.SX.sym("uk1", nu)
+            c, p = ca.SX.sym("c", 0 if self._uniform else 1), ca.SX.sym("p", nx + 2)
+            ua = uk if a == 0 else (1 - a) * uk + a * uk1
+            ub = uk1 if b == 1 else (1 - b) * uk + b * uk1
+            h = T / Kf if self._uniform else T * c
+            out = _interval_defects(sch, f, ca.diag(scale) @ xs, [ca.diag(scale) @ z for z in zs],
+                                    ca.diag(scale) @ xs1, ua, ub, h, p[nx:], iscale)
+            v = ca.vertcat(xs, *zs, xs1, uk, uk1, T)
+            cvals = np.zeros((0, len(sel))) if self._uniform else dt[sel][None, :]
+            blocks.append(jacobian.block(ca.vertcat(*out), v, c, p, rows[sel], cols[sel], cvals))
+        return blocks
 
     # ---- guesses ---------------------------------------------------------------------
     def pack(self, t, X, U, T, wind=(0.0, 0.0)) -> np.ndarray:
@@ -508,6 +547,8 @@ class FlightOCP:
             if not self._solvers:
                 self._progress = _Progress(self.nw, self.g.numel(), self.lbg, self.ubg)
             opts = {**self._options(self._progress), **START_OPTIONS[start]}
+            if self._jac_g is not None:
+                opts["jac_g"] = self._jac_g
             self._solvers[start] = ca.nlpsol("flight_ocp", "ipopt", self.nlp, opts)
         return self._solvers[start]
 
@@ -567,6 +608,18 @@ class FlightOCP:
         resumes ("resume"); from another grid the guess is interpolated ("warm").  The two
         go together: a recovered optimum started "warm" took 147 iterations, "resume" 40."""
         return self.pack(t, X, U, T, wind), ("resume" if self.on_grid(t, T) else "warm")
+
+
+def _interval_defects(sch, f, Xk, Z, Xk1, Ua, Ub, h, wind, iscale) -> list:
+    """The defects of collocation intervals from Xk to Xk1 (columns), scaled: the
+    scheme's stage equations and the continuity of the state; for the trapezoidal rule
+    Xk1 - Xk - h/2 (f_k + f_k1)."""
+    if not sch.d:
+        return [ca.diag(iscale) @ (Xk1 - Xk - _times_h(h / 2, f(Xk, Ua, wind) + f(Xk1, Ub, wind)))]
+    xend = sch.D[0] * Xk
+    for r in range(sch.d):
+        xend = xend + sch.D[r + 1] * Z[r]
+    return _stage_defects(sch, f, Xk, Z, Ua, Ub, h, wind, iscale) + [ca.diag(iscale) @ (Xk1 - xend)]
 
 
 def _stage_defects(sch, f, Xk, Z, Ua, Ub, h, wind, iscale) -> list:

@@ -72,6 +72,33 @@ def test_a_graded_mesh_is_validated_and_solves():
     assert np.isfinite(r.replay["local_error_max"])
 
 
+@pytest.mark.parametrize("kw", [
+    dict(), dict(scheme="trapezoidal", substeps=2), dict(scheme="legendre3", substeps=3),
+    dict(formulation="torque"), dict(mesh=(2, 1, 3, 1, 4, 1, 1, 2, 1, 1)),
+])
+def test_block_jacobian_is_casadis_jacobian_of_the_whole_nlp(model, kw):
+    # jacobian.py assembles the constraint Jacobian from one collocation interval's; it
+    # must be the matrix CasADi derives from the whole NLP: same sparsity, same entries
+    # (on uniform meshes the same arithmetic, bit for bit; graded meshes compute the
+    # interval lengths differently, so to rounding).
+    import casadi as ca
+    from skijump_pin.ocp import FlightOCP
+    o = FlightOCP(model, get_hill("okurayama"), OcpSettings(nodes=11, print_level=0, **kw))
+    rng = np.random.default_rng(3)
+    w = rng.uniform(np.maximum(o.lbw, -2), np.minimum(o.ubw, 2))
+    p = np.concatenate([rng.uniform(-0.5, 0.5, o.nx), [2.0, -1.0]])  # with wind
+    g, J = o._jac_g(w, p)
+    ref = ca.Function("ref", [o.nlp["x"], o.nlp["p"]], [o.nlp["g"], ca.jacobian(o.nlp["g"], o.nlp["x"])])
+    g0, J0 = ref(w, p)
+    assert J.sparsity() == J0.sparsity()
+    assert np.array_equal(np.array(g), np.array(g0))
+    a, b = np.array(J.nonzeros()), np.array(J0.nonzeros())
+    if kw.get("mesh") is None:
+        assert np.array_equal(a, b)
+    else:
+        assert np.allclose(a, b, rtol=1e-13, atol=1e-13 * np.abs(b).max())
+
+
 def test_refined_mesh_splits_the_control_intervals_above_the_tolerance():
     # One local error per collocation interval; a control interval is split (its
     # collocation intervals doubled, capped) when any of its own errors exceeds tol.
