@@ -105,7 +105,7 @@ class OcpSettings:
     mumps_pivot_order: int = 5
     # The constraint Jacobian: "blocks" assembles it from one collocation interval's
     # (jacobian.py; the same matrix, built in seconds), "casadi" lets nlpsol derive it
-    # from the whole NLP (~30 s at 101 nodes).  A benchmark setting.
+    # from the whole NLP (~25 s longer at 101 nodes).  A benchmark setting.
     jacobian: str = "blocks"
 
     def __post_init__(self):
@@ -422,7 +422,7 @@ class FlightOCP:
         Js, gs = nlp_fun(ws, ps)
         self.nlp = {"x": ws, "p": ps, "f": Js, "g": gs}
         # The constraint Jacobian from one collocation interval's (jacobian.py): the same
-        # matrix in ~3 s instead of CasADi's ~30 s for the whole NLP at 101 nodes.
+        # matrix in ~3 s, where nlpsol took ~25 s longer deriving it from the whole NLP (101 nodes).
         self._jac_g = (jacobian.constraint_jacobian(self._defect_blocks(sch, f), gs, ws, ps)
                        if s.jacobian == "blocks" else None)
         self.length_fn = ca.Function("length", [w], [length])
