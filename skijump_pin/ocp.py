@@ -434,7 +434,8 @@ class FlightOCP:
         """The collocation intervals' defects as jacobian.Blocks: one per kind of interval
         (where its excitations start and end within their control interval), each a
         function of the interval's own scaled variables, built as in _build so that
-        its Jacobian is CasADi's, entry for entry."""
+        its Jacobian is CasADi's, entry for entry (bit for bit on uniform meshes; on
+        graded ones h = T c with c a per-interval constant input, so to rounding)."""
         nx, nu, d, steps = self.nx, self.nu, sch.d, self.settings.steps
         K, Kf = len(steps), sum(steps)
         Ns = Kf + 1
