@@ -5,6 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -13,7 +14,7 @@ from skijump_pin.collocation import SCHEMES, scheme
 from skijump_pin.hill import get_hill
 from skijump_pin.jobs import _model, default_request, optimise, write_outputs
 from skijump_pin.mesh import refined_mesh
-from skijump_pin.ocp import OcpSettings, control_interpolation, state_fractions
+from skijump_pin.ocp import FlightOCP, OcpSettings, control_interpolation, state_fractions
 from skijump_pin.request import RequestError, Settings, Wind, parse_request
 from skijump_pin.results import Result, summary_table
 from skijump_pin.simulate import T0, Simulator
@@ -81,8 +82,6 @@ def test_block_jacobian_is_casadis_jacobian_of_the_whole_nlp(model, kw):
     # must be the matrix CasADi derives from the whole NLP: same sparsity, same entries
     # (on uniform meshes the same arithmetic, bit for bit; graded meshes compute the
     # interval lengths differently, so to rounding).
-    import casadi as ca
-    from skijump_pin.ocp import FlightOCP
     o = FlightOCP(model, get_hill("okurayama"), OcpSettings(nodes=11, print_level=0, **kw))
     rng = np.random.default_rng(3)
     w = rng.uniform(np.maximum(o.lbw, -2), np.minimum(o.ubw, 2))
