@@ -369,22 +369,13 @@ class FlightOCP:
             quad = ca.sum1(ca.sum2(Uk**2 + Uk * Uk1 + Uk1**2)) * H / 3  # exact for linear u
             eq((X[:, 0] - x0) * iscale)
 
-        # Path constraints at the nodes: ski points above the hill, ski angle of attack.
-        gaps = flight.contact_gaps(self.model, self.hill)
-        q, v, ws = ca.SX.sym("q", 7), ca.SX.sym("v", 7), ca.SX.sym("wind", 2)
-        alpha = aerodynamics.aero_function(self.model)(q, v, ws)[2]
-        path = ca.Function("path", [q, v, ws], [ca.vertcat(gaps(q), alpha)])
+        # Path constraints at the nodes after t0 (path_constraints): the ski points'
+        # gaps above the hill for all nodes, then the angles of attack.
+        path, p_lo, p_hi = path_constraints(self.model, self.hill)
         P = path.map(Ns)(X[:7, :], X[7:14, :], ca.repmat(wind, 1, Ns))
-        g.append(ca.vec(P[:3, 1:]))
-        lbg.append(np.zeros(3 * Kf)), ubg.append(np.full(3 * Kf, np.inf))
-        # Angles of attack: the skis' within the range of the calibration data; every
-        # body's with the air on its ventral side and below 60 deg (the plate model was
-        # calibrated with body parts at 10-55 deg: extrapolate, but not to flow on the back).
-        a_lo, a_hi = (math.radians(a) for a in ALPHA_RANGE_DEG)
-        g.append(ca.vec(P[3:, 1:]))
-        lo_b = np.tile(np.array([0, 0, 0, a_lo, a_lo]), Kf)
-        hi_b = np.tile(np.array([math.radians(BODY_ALPHA_MAX_DEG)] * 3 + [a_hi, a_hi]), Kf)
-        lbg.append(lo_b), ubg.append(hi_b)
+        for r in (slice(0, 3), slice(3, None)):
+            g.append(ca.vec(P[r, 1:]))
+            lbg.append(np.tile(p_lo[r], Kf)), ubg.append(np.tile(p_hi[r], Kf))
         # Landing: the ski tail (the lowest ski point in flight) touches the profile,
         # descending onto it.  A grazing touch (zero sink rate) is what the optimum
         # otherwise finds: it slid the tail along the slope at zero gap over the last
@@ -617,10 +608,32 @@ def _interval_defects(sch, f, Xk, Z, Xk1, Ua, Ub, h, wind, iscale) -> list:
     Xk1 - Xk - h/2 (f_k + f_k1)."""
     if not sch.d:
         return [ca.diag(iscale) @ (Xk1 - Xk - _times_h(h / 2, f(Xk, Ua, wind) + f(Xk1, Ub, wind)))]
+    return (_stage_defects(sch, f, Xk, Z, Ua, Ub, h, wind, iscale)
+            + [ca.diag(iscale) @ (Xk1 - interval_end(sch, Xk, Z))])
+
+
+def interval_end(sch, Xk, Z):
+    """The collocation polynomial at the end of its interval, sum_r D[r] X_r (collocation.py)."""
     xend = sch.D[0] * Xk
     for r in range(sch.d):
         xend = xend + sch.D[r + 1] * Z[r]
-    return _stage_defects(sch, f, Xk, Z, Ua, Ub, h, wind, iscale) + [ca.diag(iscale) @ (Xk1 - xend)]
+    return xend
+
+
+def path_constraints(model, hill):
+    """(path(q, v, wind) -> [ski point gaps above the hill (3), angles of attack (5)],
+    lower bounds, upper bounds): the gaps non-negative; the skis' angles of attack within
+    the range of the calibration data; every body's with the air on its ventral side and
+    below 60 deg (the plate model was calibrated with body parts at 10-55 deg:
+    extrapolate, but not to flow on the back)."""
+    gaps = flight.contact_gaps(model, hill)
+    q, v, ws = ca.SX.sym("q", 7), ca.SX.sym("v", 7), ca.SX.sym("wind", 2)
+    alpha = aerodynamics.aero_function(model)(q, v, ws)[2]
+    path = ca.Function("path", [q, v, ws], [ca.vertcat(gaps(q), alpha)])
+    a_lo, a_hi = (math.radians(a) for a in ALPHA_RANGE_DEG)
+    lo = np.array([0, 0, 0, 0, 0, 0, a_lo, a_lo])
+    hi = np.array([np.inf] * 3 + [math.radians(BODY_ALPHA_MAX_DEG)] * 3 + [a_hi, a_hi])
+    return path, lo, hi
 
 
 def _stage_defects(sch, f, Xk, Z, Ua, Ub, h, wind, iscale) -> list:
