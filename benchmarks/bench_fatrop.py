@@ -21,12 +21,13 @@ coarse stage at 26 nodes):
 T and U_{k+1} are carried as states because fatrop admits no variable shared by stages
 and no constraint of stage k on the states of k + 1 other than the dynamics.
 
-Measured (2 cores, one run, 26 nodes, from the simulated guess; README "Status"):
-IPOPT L-BFGS 188 iterations in ~12 s; IPOPT exact Hessian 125 in 15.4 s; fatrop 240 in
-102 s, 78.7 s of it computing search directions (13 ms per stage and iteration), because
-the Hessian is indefinite and 209 of the 240 iterations needed inertia regularisation
-(lg(rg) in its log); CasADi's convexify_strategy "eigen-clip" and "regularize" diverged
-(dual infeasibility 1e16), and fatrop's interface has no L-BFGS.
+Measured (2 cores, one unloaded run, 26 nodes, from the simulated guess; README "Status"):
+IPOPT L-BFGS 188 iterations in 16.8 s; IPOPT exact Hessian 125 in 28.5 s; fatrop 202 in
+76.5 s, 58.6 s of it computing search directions (12 ms per stage and iteration), because
+the Hessian is indefinite and 180 of the 202 iterations needed inertia regularisation
+(lg(rg) in its log).  CasADi's convexify_strategy "eigen-clip" and "regularize" diverged
+(dual infeasibility 1e16), and CasADi's fatrop interface has no L-BFGS (it fails to
+initialise with hessian_approximation limited-memory).
 """
 from __future__ import annotations
 
