@@ -66,10 +66,7 @@ def stage_problem(ocp: FlightOCP) -> dict:
     T = [ca.SX.sym(f"T{k}") for k in range(K + 1)]
     Z = [[ca.SX.sym(f"z{k}_{j}", nx) for j in range(d)] for k in range(K)]
     V = [ca.SX.sym(f"V{k}", nu) for k in range(K)]
-    # Where each stage variable sits in ocp's w = (T, X (nx, K+1), Z_j (nx, K) for each j, U (nu, K+1)).
-    iX = lambda k: 1 + k * nx + np.arange(nx)
-    iZ = lambda k, j: 1 + nx * (K + 1) + j * nx * K + k * nx + np.arange(nx)
-    iU = lambda k: 1 + nx * (K + 1) + d * nx * K + k * nu + np.arange(nu)
+    iT, iX, iZ, iU = ocp.w_index()  # where each stage variable sits in ocp's decision vector
     w, lbw, ubw, order, g, lbg, ubg, ng = [], [], [], [], [], [], [], []
     J = 0
 
@@ -80,13 +77,13 @@ def stage_problem(ocp: FlightOCP) -> dict:
         w += [xs[k], U[k], T[k]]
         lbw += [lo / sc, np.zeros(nu), [TIME_RANGE[0]]]
         ubw += [hi / sc, np.ones(nu), [TIME_RANGE[1]]]
-        order += [iX(k), iU(k), [0]]
+        order += [iX[:, k], iU[:, k], [iT]]
         X = scale * xs[k]
         if k < K:
             w += Z[k] + [V[k]]
             lbw += [lo / sc] * d + [np.zeros(nu)]
             ubw += [hi / sc] * d + [np.ones(nu)]
-            order += [iZ(k, j) for j in range(d)] + [iU(k + 1)]
+            order += [iZ[j][:, k] for j in range(d)] + [iU[:, k + 1]]
             Zk = [scale * z for z in Z[k]]
             # The dynamics first, as fatrop reads them: s_{k+1} - F(s_k, c_k), unit coefficient.
             con(ca.vertcat(xs[k + 1] - iscale * interval_end(sch, X, Zk), U[k + 1] - V[k], T[k + 1] - T[k]), 0, 0)

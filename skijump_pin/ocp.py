@@ -429,15 +429,13 @@ class FlightOCP:
         graded ones h = T c with c a per-interval constant input, so to rounding)."""
         nx, nu, d, steps = self.nx, self.nu, sch.d, self.settings.steps
         K, Kf = len(steps), sum(steps)
-        Ns = Kf + 1
-        i, ix, iu = np.arange(Kf)[:, None], np.arange(nx), np.arange(nu)
-        kk = np.repeat(np.arange(K), steps)[:, None]  # control interval of each collocation interval
+        i, ix = np.arange(Kf)[:, None], np.arange(nx)
+        kk = np.repeat(np.arange(K), steps)  # control interval of each collocation interval
         fa = np.concatenate([np.arange(m) / m for m in steps])  # its excitations' fractions
         fb = np.concatenate([np.arange(1, m + 1) / m for m in steps])
-        offZ, offU = 1 + nx * Ns, 1 + nx * Ns + d * nx * Kf  # layout of w (see _build)
-        cols = np.hstack([1 + i * nx + ix] + [offZ + j * nx * Kf + i * nx + ix for j in range(d)]
-                         + [1 + (i + 1) * nx + ix, offU + kk * nu + iu, offU + (kk + 1) * nu + iu,
-                            np.zeros((Kf, 1), int)])
+        iT, iX, iZ, iU = self.w_index()
+        cols = np.hstack([iX[:, :Kf].T] + [z.T for z in iZ]
+                         + [iX[:, 1:].T, iU[:, kk].T, iU[:, kk + 1].T, np.full((Kf, 1), iT)])
         nblocks = d + 1 if d else 1
         rows = np.hstack([b * nx * Kf + i * nx + ix for b in range(nblocks)])
         scale, iscale = ca.DM(self.scales()), ca.DM(1.0 / self.scales())
@@ -458,6 +456,18 @@ class FlightOCP:
             cvals = np.zeros((0, len(sel))) if self._uniform else dt[sel][None, :]
             blocks.append(jacobian.block(ca.vertcat(*out), v, c, p, rows[sel], cols[sel], cvals))
         return blocks
+
+    def w_index(self) -> tuple:
+        """Where the variables sit in the decision vector w = (T, vec(X), vec(Z_j) for
+        each collocation point j, vec(U)), as built by _build (columns stacked): (index
+        of T, X's (nx, state nodes), Z_j's (nx, collocation intervals) each, U's (nu, nodes))."""
+        nx, nu, (N, _, d) = self.nx, self.nu, self._layout
+        Ns = len(self._tfrac)
+        Kf = Ns - 1
+        X = 1 + np.arange(nx * Ns).reshape(Ns, nx).T
+        Z = [1 + nx * Ns + j * nx * Kf + np.arange(nx * Kf).reshape(Kf, nx).T for j in range(d)]
+        U = 1 + nx * Ns + d * nx * Kf + np.arange(nu * N).reshape(N, nu).T
+        return 0, X, Z, U
 
     # ---- guesses ---------------------------------------------------------------------
     def pack(self, t, X, U, T, wind=(0.0, 0.0)) -> np.ndarray:
