@@ -1,33 +1,29 @@
-"""Benchmark: IPOPT (as built, and with the exact Hessian) against fatrop on the flight OCP.
+"""Benchmark: IPOPT (L-BFGS and exact Hessian) against fatrop on the flight OCP.
 
 Run by hand: .venv/bin/python benchmarks/bench_fatrop.py [--nodes 26] [--only fatrop]
+             [--formulation reduced]
 
 fatrop (Vanroye et al. 2023, in CasADi's wheel) is an interior-point solver that factorises
 the KKT system of an optimal control problem stage by stage (a Riccati recursion) instead
-of as one sparse matrix (MUMPS); it needs the exact Hessian of the Lagrangian.  It is the
-structure-exploiting solver that issue 4's 5 s target seemed to call for.  This script
-transcribes the same problem as ocp.FlightOCP (radau3, one collocation interval per
-control interval, the same constraints, bounds, scaling and objective) in fatrop's stage
-order and solves all variants from the same forward-simulated guess (the main job's
-coarse stage at 26 nodes):
+of as one sparse matrix (MUMPS); it needs the exact Hessian of the Lagrangian.  This
+script states the same problem (problem.FlightProblem) for fatrop, in its stage order,
+from the problem's public functions only: the formulation's dynamics and start, the
+path, landing and length functions, and transcription's collocation interval, so the
+constraints, bounds, scaling and objective are those IPOPT solves.  Radau schemes, one
+collocation interval per control interval; all variants start from the same
+forward-simulated guess (the main job's coarse stage at 26 nodes):
 
-    stage k (k < K):  states  s_k = (x_k scaled, U_k, T_k)             47
-                      controls c_k = (3 collocation points, U_{k+1})   122
-                      s_{k+1} = (end of the collocation polynomial, c_k's U_{k+1}, T_k)
-                      path: stage equations (114); at k = 0 the initial state; at
-                      k >= 1 the ski gaps and angles of attack of node k
+    stage k (k < K):  states  s_k = (x_k scaled, U_k, T_k)
+                      controls c_k = (the carried collocation points, the interval's end
+                                      point, U_{k+1})
+                      s_{k+1} = (c_k's end point, c_k's U_{k+1}, T_k)
+                      path: the interval's stage equations; at k = 0 the start; at
+                      k >= 1 the path constraints of node k
     stage K:          s_K, the path constraints of node K and the landing
 
 T and U_{k+1} are carried as states because fatrop admits no variable shared by stages
 and no constraint of stage k on the states of k + 1 other than the dynamics.
-
-Measured (2 cores, one unloaded run, 26 nodes, from the simulated guess; README "Status"):
-IPOPT L-BFGS 188 iterations in 16.8 s; IPOPT exact Hessian 125 in 28.5 s; fatrop 202 in
-76.5 s, 58.6 s of it computing search directions (12 ms per stage and iteration), because
-the Hessian is indefinite and 180 of the 202 iterations needed inertia regularisation
-(lg(rg) in its log).  CasADi's convexify_strategy "eigen-clip" and "regularize" diverged
-(dual infeasibility 1e16), and CasADi's fatrop interface has no L-BFGS (it fails to
-initialise with hessian_approximation limited-memory).
+docs/benchmarks.md has the measurements.
 """
 from __future__ import annotations
 
@@ -37,36 +33,33 @@ import time
 import casadi as ca
 import numpy as np
 
-from skijump_pin import flight
-from skijump_pin.collocation import scheme
-from skijump_pin.hill import get_hill
-from skijump_pin.jobs import forward_guess
-from skijump_pin.model import load_model
-from skijump_pin.ocp import (LANDING_SINK_MIN, LENGTH_SCALE, SMOOTH_TAU, TIME_RANGE, FlightOCP,
-                             OcpSettings, _stage_defects, interval_end, path_constraints)
-from skijump_pin.simulate import default_initial_x
+from skijump_pin.jobs import _Job, default_request, forward_guess
+from skijump_pin.problem import LENGTH_SCALE, SMOOTH_TAU, TIME_RANGE, ProblemSettings
+from skijump_pin.request import Settings
+from skijump_pin.solver import Solver, SolverSettings
+from skijump_pin.transcription import Collocation, Discretisation
 
 
-def stage_problem(ocp: FlightOCP) -> dict:
-    """ocp's NLP in fatrop's stage order (module docstring): nlp, bounds, the structure
-    options, and `order`, the index into ocp's decision vector of each stage variable."""
-    s, sch = ocp.settings, scheme(ocp.settings.scheme)
-    assert s.scheme.startswith("radau") and s.substeps == 1 and s.mesh is None and ocp.ndi
-    nx, nu, d, K = ocp.nx, ocp.nu, sch.d, s.nodes - 1
-    f, sc = ocp._dynamics(), ocp.scales()
-    scale, iscale = ca.DM(sc), ca.DM(1 / sc)
-    lo, hi = ocp._bounds()
-    path, p_lo, p_hi = path_constraints(ocp.model, ocp.hill)
-    tail = flight.CONTACT_FRAMES.index("ski_left_tail")
-    sink_rate = flight.contact_gap_rates(ocp.model, ocp.hill)
-    p = ca.SX.sym("p", nx + 2)
-    x0, wind = p[:nx], p[nx:]
+def stage_problem(c: Collocation) -> dict:
+    """c's NLP in fatrop's stage order (module docstring): nlp, bounds, the structure
+    options, and `order`, the index into c's decision vector of each stage variable."""
+    pr, form, d, nc = c.problem, c.form, c.d, c.nc
+    assert c.disc.mesh is None and c.disc.substeps == 1 and d and nc == d - 1 and form.nz == 0
+    nx, nu, K = form.nx, form.nu, c.K
+    sx = ca.DM(form.x_scale)
+    lo, hi = form.x_lo / form.x_scale, form.x_hi / form.x_scale
+    path, p_lo, p_hi = pr.path()
+    landing, l_lo, l_hi = pr.landing()
+    length = pr.length()
+    p = ca.SX.sym("p", pr.np)
+    x0, env, weights = pr.split(p)
     xs = [ca.SX.sym(f"x{k}", nx) for k in range(K + 1)]
     U = [ca.SX.sym(f"U{k}", nu) for k in range(K + 1)]
     T = [ca.SX.sym(f"T{k}") for k in range(K + 1)]
-    Z = [[ca.SX.sym(f"z{k}_{j}", nx) for j in range(d)] for k in range(K)]
+    Z = [ca.SX.sym(f"z{k}", nx * nc) for k in range(K)]
+    E = [ca.SX.sym(f"e{k}", nx) for k in range(K)]  # the interval's end point
     V = [ca.SX.sym(f"V{k}", nu) for k in range(K)]
-    iT, iX, iZ, iU = ocp.w_index()  # where each stage variable sits in ocp's decision vector
+    ix = c.w_index()  # where each stage variable sits in the collocation's decision vector
     w, lbw, ubw, order, g, lbg, ubg, ng = [], [], [], [], [], [], [], []
     J = 0
 
@@ -75,91 +68,91 @@ def stage_problem(ocp: FlightOCP) -> dict:
 
     for k in range(K + 1):
         w += [xs[k], U[k], T[k]]
-        lbw += [lo / sc, np.zeros(nu), [TIME_RANGE[0]]]
-        ubw += [hi / sc, np.ones(nu), [TIME_RANGE[1]]]
-        order += [iX[:, k], iU[:, k], [iT]]
-        X = scale * xs[k]
+        lbw += [lo, form.u_lo, [TIME_RANGE[0]]]
+        ubw += [hi, form.u_hi, [TIME_RANGE[1]]]
+        order += [ix["X"][:, k], ix["U"][:, k], [ix["T"]]]
         if k < K:
-            w += Z[k] + [V[k]]
-            lbw += [lo / sc] * d + [np.zeros(nu)]
-            ubw += [hi / sc] * d + [np.ones(nu)]
-            order += [iZ[j][:, k] for j in range(d)] + [iU[:, k + 1]]
-            Zk = [scale * z for z in Z[k]]
+            w += [Z[k], E[k], V[k]]
+            lbw += [np.tile(lo, nc), lo, form.u_lo]
+            ubw += [np.tile(hi, nc), hi, form.u_hi]
+            order += [np.concatenate([z[:, k] for z in ix["Z"]]), ix["X"][:, k + 1], ix["U"][:, k + 1]]
             # The dynamics first, as fatrop reads them: s_{k+1} - F(s_k, c_k), unit coefficient.
-            con(ca.vertcat(xs[k + 1] - iscale * interval_end(sch, X, Zk), U[k + 1] - V[k], T[k + 1] - T[k]), 0, 0)
+            con(ca.vertcat(xs[k + 1] - E[k], U[k + 1] - V[k], T[k + 1] - T[k]), 0, 0)
         start = len(g)
         if k == 0:
-            init = []
-            ocp._initial_muscles_steady(init.append, X, U[0], x0, iscale)
-            con(ca.vertcat(*init), 0, 0)
+            con(form.initial(sx * xs[0], U[0], x0), 0, 0)
         if k < K:
-            con(ca.vertcat(*_stage_defects(sch, f, X, Zk, U[k], V[k], T[k] / K, wind, iscale)), 0, 0)
-            # The objective of ocp._build, stage by stage.
-            J += s.w_effort * ocp._activation_effort(sch, X, Zk, T[k] / K) / T[k]
-            J += s.w_smooth * SMOOTH_TAU**2 * ca.sumsqr(V[k] - U[k]) / (T[k] / K) / T[k]
+            defects, mean = c.interval(xs[k], ca.reshape(Z[k], nx, nc), E[k], ca.SX(0, d), U[k], V[k],
+                                       T[k] / K, env)
+            con(defects, 0, 0)
+            # The objective of transcription.Collocation, stage by stage.
+            J += weights[1] * mean / K + weights[2] * SMOOTH_TAU**2 * K * ca.sumsqr(V[k] - U[k]) / T[k]**2
         if k >= 1:
-            P = path(X[:7], X[7:14], wind)
-            con(P, p_lo, p_hi)
+            pl = np.array(p_lo, float)
+            if k == K:
+                pl[pr.TAIL] = -np.inf  # the landing sets the tail's gap
+            con(path(sx * xs[k], env), pl, p_hi)
         if k == K:
-            con(P[tail], 0, 0)
-            con(sink_rate(X[:7], X[7:14])[tail], -np.inf, -LANDING_SINK_MIN)
-            J -= s.w_length * ocp.hill.length(flight.measure_x(ocp.model)(X[:7])) / LENGTH_SCALE
+            con(landing(sx * xs[k], env), l_lo, l_hi)
+            J -= weights[0] * length(sx * xs[k], env) / LENGTH_SCALE
         ng.append(sum(e.shape[0] for e in g[start:]))
     lbg, ubg = np.concatenate(lbg), np.concatenate(ubg)
     structure = {"structure_detection": "manual", "N": K, "nx": [nx + nu + 1] * (K + 1),
-                 "nu": [d * nx + nu] * K + [0], "ng": ng, "equality": list(lbg == ubg)}
+                 "nu": [(nc + 1) * nx + nu] * K + [0], "ng": ng, "equality": list(lbg == ubg)}
     return {"nlp": {"x": ca.vertcat(*w), "p": p, "f": J, "g": ca.vertcat(*g)},
             "lbx": np.concatenate(lbw), "ubx": np.concatenate(ubw), "lbg": lbg, "ubg": ubg,
             "structure": structure, "order": np.concatenate(order).astype(int)}
 
 
-def solve_fatrop(ocp: FlightOCP, w0, x0, max_iter) -> tuple:
+def solve_fatrop(c: Collocation, w0, p, max_iter, tol) -> tuple:
     """(build s, solve s, iterations, status, objective, length m, search-direction s)."""
     t0 = time.perf_counter()
-    sp = stage_problem(ocp)
-    opts = {**sp["structure"], "expand": True, "fatrop": {"tol": ocp.settings.tol, "max_iter": max_iter}}
+    sp = stage_problem(c)
+    opts = {**sp["structure"], "expand": True, "fatrop": {"tol": tol, "max_iter": max_iter}}
     solver = ca.nlpsol("fatrop_flight", "fatrop", sp["nlp"], opts)
     t1 = time.perf_counter()
     ws = np.clip(w0[sp["order"]], sp["lbx"], sp["ubx"])
-    sol = solver(x0=ws, p=np.concatenate([x0, [0.0, 0.0]]), lbx=sp["lbx"], ubx=sp["ubx"],
-                 lbg=sp["lbg"], ubg=sp["ubg"])
+    sol = solver(x0=ws, p=p, lbx=sp["lbx"], ubx=sp["ubx"], lbg=sp["lbg"], ubg=sp["ubg"])
     t2 = time.perf_counter()
     st = solver.stats()
-    w = np.zeros(ocp.nw)
+    w = np.zeros(c.nw)
     w[sp["order"]] = np.asarray(sol["x"]).ravel()
     status = "success" if st["success"] else f"failed (fatrop flag {st['return_status']})"
     return (t1 - t0, t2 - t1, st["iter_count"], status, float(sol["f"]),
-            float(ocp.length_fn(w)), st["fatrop"]["compute_sd_time"])
+            c.terms(w, p)["length"], st["fatrop"]["compute_sd_time"])
 
 
-def solve_ipopt(ocp: FlightOCP, w0, x0) -> tuple:
+def solve_ipopt(c: Collocation, w0, p, hessian, max_iter) -> tuple:
     t0 = time.perf_counter()
-    ocp.solver("cold")
+    s = Solver(c, SolverSettings(hessian=hessian, max_iter=max_iter, time_limit_s=3600.0))
+    s.nlpsol("cold")
     t1 = time.perf_counter()
-    sol = ocp.solve(w0, x0)
+    sol = s.solve(w0, p)
     st = sol.stats
     return (t1 - t0, st["solve_time_s"], st["iterations"], st["status"], st["objective"],
-            st["length_term"], float("nan"))
+            c.terms(sol.w, p)["length"], float("nan"))
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--nodes", type=int, default=26)
-    p.add_argument("--max-iter", type=int, default=1000)
-    p.add_argument("--only", default=None, help="comma-separated of: lbfgs, exact, fatrop")
-    args = p.parse_args()
-    model, hill = load_model(), get_hill("okurayama")
-    x0, u0 = default_initial_x()
-    t, X, U, T = forward_guess(model, hill, x0, u0, (0.0, 0.0))
-    base = dict(nodes=args.nodes, print_level=5, max_iter=args.max_iter, time_limit_s=3600.0)
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--nodes", type=int, default=26)
+    ap.add_argument("--max-iter", type=int, default=1000)
+    ap.add_argument("--formulation", default="reduced", help="reduced or closed_loop")
+    ap.add_argument("--only", default=None, help="comma-separated of: lbfgs, exact, fatrop")
+    args = ap.parse_args()
+    job = _Job(default_request(settings=Settings(nodes=args.nodes)), None, None, 5, None,
+               ProblemSettings(args.formulation), {}, {})
+    c = job.solver(job.disc, "cold").colloc
+    w0 = job.pack_physical(c, *forward_guess(job.model, job.hill, job.x0, job.u0, job.wind))
     variants = {"lbfgs": "IPOPT L-BFGS (as built)", "exact": "IPOPT exact Hessian", "fatrop": "fatrop exact Hessian"}
     keep = args.only.split(",") if args.only else list(variants)
     rows = {}
     for key in keep:
-        ocp = FlightOCP(model, hill, OcpSettings(hessian="exact" if key == "exact" else "limited-memory", **base))
-        w0 = ocp.pack(t, X, U, T)
-        rows[key] = solve_fatrop(ocp, w0, x0, args.max_iter) if key == "fatrop" else solve_ipopt(ocp, w0, x0)
-    print(f"\nflight OCP, {args.nodes} nodes from the simulated guess, one run")
+        if key == "fatrop":
+            rows[key] = solve_fatrop(c, w0, job.p, args.max_iter, SolverSettings().tol)
+        else:
+            rows[key] = solve_ipopt(c, w0, job.p, "exact" if key == "exact" else "limited-memory", args.max_iter)
+    print(f"\nflight OCP ({args.formulation}), {args.nodes} nodes from the simulated guess, one run")
     print(f"{'solver':<26} {'build s':>8} {'solve s':>8} {'it':>5} {'s/it':>6} {'search dir s':>12} "
           f"{'objective':>12} {'length m':>9}  status")
     for key, r in rows.items():

@@ -1,154 +1,252 @@
-"""Benchmark: solve time and IPOPT iterations of the flight OCP, variants side by side.
+"""Benchmark: the flight OCP's formulations, levers and starts, side by side.
 
-Run by hand: .venv/bin/python benchmarks/bench_ocp.py [--nodes 101] [--repeats 1]
-Variants: the NDI formulation as built (radau3, L-BFGS Hessian with history 6 from 26
-nodes on, MUMPS with METIS ordering), the same with a cold fine stage and with MUMPS's
-automatic ordering, each other collocation scheme, two collocation intervals per control interval
-(substeps 2) and only in the take-off phase (a graded mesh), the longer L-BFGS history 30, the exact Hessian, CasADi code generation
-(jit) of the NLP functions, CasADi's own Jacobian of the whole NLP instead of the one
-assembled from one interval's (jacobian.py: the same matrix; the "build s" column shows
-what it costs), and the torque-driven formulation (Pinocchio ABA forward
-dynamics, joint torques as controls, no muscles/NDI).  The last column is the replay
-error of the NDI solutions: the landing of the optimised excitations integrated open
-loop, minus the optimised landing.
+Run by hand: .venv/bin/python benchmarks/bench_ocp.py [--repeats 3] [--only ROW,ROW]
+             [--baseline COMMIT] [--json out.json]
 
-Every variant runs the main job's pipeline: a 26-node solve of the same variant from the
-forward-simulated guess (the initial posture held by the muscles), then the fine grid
-from its interpolation, warm-started (ocp.START_OPTIONS; the variant "cold fine
-stage" uses IPOPT's default start there, as before).  The default then refines as the
-main job does (mesh.py: control intervals with local error > 1e-4 split, solved again
-from the fine optimum; its "ref" columns, its build not timed); "no refinement" stops
-after the fine grid, as the other variants do.  The torque-driven guess is the same simulated motion with the
-joint torques the NDI law applied along it, so both formulations start from one
-physical trajectory.  Problems are built (and for jit compiled) before the timer starts.
-Medians over repeats, interleaved so load changes hit all variants alike.
+Every row runs in a fresh Python process (so its build is a first build, and nothing of
+one row leaks into another), the rows interleaved over the repeats so that load changes
+hit all alike; the table gives medians.  Columns: the job's problem builds (s), IPOPT
+iterations (coarse + fine + refined stages), seconds per iteration of the finest stage,
+IPOPT's time, the optimise() call's wall time, the optimum's length and the open-loop
+replay error (simulate.replay_check).
 
-IPOPT's iteration count is chaotic in the last digits of its start: the fine stage from
-the coarse optimum took 77..160 iterations when that start was scaled by 1 + 1e-10 x
-(standard normal noise) (8 draws).  `--perturb 1e-10` makes every repeat after the first
-such a draw (seeded by the repeat), so the medians are over that spread rather than one
-draw of it.
+Rows (101 nodes, radau3, the default request unless said):
+  closed loop        the paper's formulation (38 states), from the simulation
+  reduced            the NDI loop without its redundant states (30), from the simulation
+  reduced, end point carried     ... with radau's last point as its own variable
+  reduced, a bounds at a_min     ... with the activations' bounds where they were
+  implicit           reduced with the fibre velocities as algebraic variables
+  implicit body      reduced with the uncontrolled accelerations as algebraic variables
+                     (Pinocchio's RNEA residual)
+  coarse stage N     the mesh continuation's first grid (26 by default; none: the fine
+                     grid from the simulation)
+  compiled           the block derivatives as compiled C (compiled.py; the compile is
+                     cached, so repeats after the first measure the cached case)
+  reduced, exact Hessian         ... IPOPT with the exact Hessian (nlp_blocks)
+  nominal            the default job as it runs: from the shipped optimum
+  near: ...          a request near the shipped optimum (started from it)
+  job cached / job first run     `skijump optimise` end to end (every file written), with
+                     the generated functions cached, and with an empty cache
+  baseline           the job at --baseline COMMIT (the code before issue 16), run from a
+                     checkout of that commit with its own generator binary (built once,
+                     a few minutes, into .bench-baseline/)
+
+The roofline line after the table estimates one iteration's floating-point work at 101
+nodes: the KKT factorisation (dense LDL^T of each collocation interval's front, the
+eliminated variables and multipliers against the ones it shares with its neighbours)
+and the evaluations (CasADi's instruction counts of the block functions), against the
+measured time per iteration.
 """
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
-from dataclasses import replace
+from pathlib import Path
 
-import casadi as ca
-import numpy as np
+ROOT = Path(__file__).resolve().parents[1]
+ROWS = {
+    "closed loop": dict(problem={"formulation": "closed_loop"}, nominal=False),
+    "reduced": dict(nominal=False),
+    "reduced, end point carried": dict(nominal=False, discretisation={"carry_end_point": True}),
+    "reduced, a bounds at a_min": dict(nominal=False, problem={"activation_margin": 0.0}),
+    "implicit": dict(problem={"formulation": "implicit"}, nominal=False),
+    "implicit body (RNEA)": dict(problem={"formulation": "implicit_body"}, nominal=False),
+    "reduced, coarse stage 11": dict(nominal=False, coarse_nodes=11),
+    "reduced, coarse stage 51": dict(nominal=False, coarse_nodes=51),
+    "reduced, no coarse stage": dict(nominal=False, coarse_nodes=0),
+    "reduced, compiled": dict(nominal=False, solver={"compiled": True}),
+    "reduced, exact, compiled": dict(nominal=False, solver={"hessian": "exact", "compiled": True}),
+    "reduced, exact Hessian": dict(nominal=False, solver={"hessian": "exact"}),
+    "nominal": dict(),
+    "near: mass 72 kg": dict(request={"jumper": {"mass": 72.0, "height": 1.84}}),
+    "near: mass 75 kg": dict(request={"jumper": {"mass": 75.0, "height": 1.84}}),
+    "near: height 1.79 m": dict(request={"jumper": {"mass": 70.0, "height": 1.79}}),
+    "near: 2 m/s headwind": dict(request={"wind": {"u": -2.0, "w": 0.0}}),
+    "near: torso pitch 22 deg": dict(request={"settings": {"initial": {"torso_pitch_deg": 22.0}}}),
+    "near: mass 72 kg, exact": dict(request={"jumper": {"mass": 72.0, "height": 1.84}}, solver={"hessian": "exact"}),
+    "job cached": dict(cli=True),
+    "job first run": dict(cli=True, fresh_cache=True),
+}
 
-from skijump_pin import flight
-from skijump_pin.hill import get_hill
-from skijump_pin.jobs import COARSE_NODES, coarse_settings, forward_guess, local_errors
-from skijump_pin.mesh import refined_mesh
-from skijump_pin.model import load_model
-from skijump_pin.ocp import SUBSTEPS_MAX, TORQUE_SCALE, FlightOCP, OcpSettings
-from skijump_pin.request import DEFAULT_REFINE_TOL
-from skijump_pin.simulate import T0, Simulator, default_initial_x, replay_check
 
-OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+def run_row(spec: dict) -> dict:
+    """One row in this process (called in the child)."""
+    t_import = time.perf_counter()
+    from skijump_pin.jobs import optimise
+    from skijump_pin.problem import ProblemSettings
+    from skijump_pin.request import parse_request
+
+    req = {"jumper": {"mass": 70.0, "height": 1.84}, "hill": "okurayama"}
+    req.update(spec.get("request", {}))
+    request = parse_request(req)
+    t0 = time.perf_counter()
+    r = optimise(request, print_level=0, use_nominal=spec.get("nominal", True),
+                 problem=ProblemSettings(**spec.get("problem", {})),
+                 discretisation=spec.get("discretisation"), solver=spec.get("solver"),
+                 coarse_nodes=spec.get("coarse_nodes", 26))
+    wall = time.perf_counter() - t0
+    s = r.solver
+    stages = _stages(r.iterations)  # (iterations, IPOPT seconds) of each solve, in order
+    fine_it, fine_s = stages[-1] if stages else (0, 0.0)
+    return {"status": s["status"], "iterations": sum(i for i, _ in stages), "stages": [i for i, _ in stages],
+            "s_per_it": fine_s / max(fine_it, 1), "ipopt_s": sum(t for _, t in stages),
+            "wall_s": wall, "import_s": t0 - t_import, "length_m": r.jump_length,
+            "replay_m": r.replay.get("landing_error_m"), "start": s["started_from"].get("kind"),
+            "n_variables": s["n_variables"]}
 
 
-def torque_guess(model, t, X, U):
-    """The simulated NDI motion with the joint torques the NDI law applied along it."""
-    out = flight.dynamics(model).map(len(t))(X.T, U.T, ca.DM.zeros(2, len(t)))
-    return t, X[:, :14], np.asarray(out[1]).T / TORQUE_SCALE
+def _stages(log) -> list:
+    """(iterations, seconds) of each IPOPT solve in a job's iteration log (each solve's
+    reports start again at iteration 0)."""
+    out = []
+    for e in log:
+        if e["iter"] == 0:
+            out.append([0, 0.0])
+        if out:
+            out[-1] = [e["iter"], e["elapsed_s"]]
+    return [tuple(x) for x in out]
+
+
+def run_cli(fresh: bool) -> dict:
+    env = dict(os.environ, CI="1")
+    with tempfile.TemporaryDirectory() as tmp:
+        if fresh:
+            env["SKIJUMP_PIN_CACHE"] = str(Path(tmp) / "cache")
+        t0 = time.perf_counter()
+        out = subprocess.run([str(Path(sys.executable).parent / "skijump"), "optimise", "--json", "--out",
+                              str(Path(tmp) / "out")], capture_output=True, text=True, env=env)
+        wall = time.perf_counter() - t0
+    if out.returncode != 0:
+        return {"status": f"exit {out.returncode}: {out.stderr[-300:]}", "wall_s": wall}
+    doc = json.loads(out.stdout)
+    return {"status": doc["solver"]["status"], "iterations": doc["solver"]["iterations"], "wall_s": wall,
+            "length_m": doc["jump_length_m"], "replay_m": doc["replay"].get("landing_error_m"),
+            "start": doc["solver"].get("started_from", {}).get("kind")}
+
+
+def child(name: str) -> None:
+    spec = ROWS[name]
+    row = run_cli(spec.get("fresh_cache", False)) if spec.get("cli") else run_row(spec)
+    print("ROW " + json.dumps(row))
+
+
+def baseline(commit: str) -> dict:
+    """The default job at an earlier commit, from its own checkout and generator."""
+    base = ROOT / ".bench-baseline" / commit[:12]
+    src = base / "src"
+    if not src.exists():
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(src), commit], check=True)
+    exe = base / "build" / "skijump_codegen"
+    if not exe.exists():
+        subprocess.run(["cmake", "-S", str(src), "-B", str(base / "build"), "-DCMAKE_BUILD_TYPE=Release",
+                        f"-DPython_EXECUTABLE={sys.executable}"], check=True, capture_output=True)
+        subprocess.run(["cmake", "--build", str(base / "build"), "-j2"], check=True)
+    code = ("import time, json; t=time.perf_counter();"
+            "from skijump_pin.jobs import optimise, default_request;"
+            "r = optimise(default_request(), print_level=0, time_limit_s=1800.0);"
+            "print('ROW ' + json.dumps({'status': r.solver['status'], 'iterations': len(r.iterations),"
+            "'wall_s': time.perf_counter()-t, 'length_m': r.jump_length,"
+            "'replay_m': r.replay.get('landing_error_m'), 'start': 'cold'}))")
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, PYTHONPATH=str(src), SKIJUMP_CODEGEN=str(exe), SKIJUMP_PIN_CACHE=tmp, CI="1")
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=str(src))
+    return _parse(out)
+
+
+def _parse(out) -> dict:
+    for line in out.stdout.splitlines():
+        if line.startswith("ROW "):
+            return json.loads(line[4:])
+    return {"status": f"failed: {out.stderr[-400:]}"}
+
+
+def roofline(nodes: int = 101) -> str:
+    """One iteration's floating-point work (module docstring) for each formulation."""
+    from skijump_pin.jobs import _Job, default_request
+    from skijump_pin.problem import ProblemSettings
+    from skijump_pin.request import Settings
+
+    lines = []
+    for f in ("closed_loop", "reduced", "implicit", "implicit_body"):
+        job = _Job(default_request(settings=Settings(nodes=nodes)), None, None, 0, None, ProblemSettings(f), {}, {})
+        c = job.solver(job.disc, "cold").colloc
+        nx, nz, nu = c.form.nx, c.form.nz, c.form.nu
+        # Eliminated per interval: the carried points, the algebraic variables and the
+        # multipliers of the interval's equations; shared with its neighbours: both end
+        # states, both control nodes and T.
+        p_ = c.nc * nx + c.d * nz + c.d * (nx + nz) + (nx if c.nc == c.d else 0)
+        m = p_ + 2 * nx + 2 * nu + 1
+        kkt = c.Kf * (m**3 - (m - p_) ** 3) / 3 * 2  # flops of LDL^T's partial elimination
+        ev = sum(b.fn.n_instructions() * b.n for b in c.blocks.blocks)
+        jac = sum(_jac_instructions(b) * b.n for b in c.blocks.blocks)
+        lines.append(f"{f:12s} n_w {c.nw:6d}  KKT front {m:4d} (eliminates {p_:3d}): {kkt / 1e9:.2f} GFLOP "
+                     f"per factorisation;  evaluations f+g {ev / 1e6:.1f} M, Jacobian {jac / 1e6:.1f} M instructions")
+    return "\n".join(lines)
+
+
+def _jac_instructions(b) -> int:
+    import casadi as ca
+
+    v, cc, p = (ca.SX.sym(s, b.fn.sparsity_in(i)) for i, s in enumerate("vcp"))
+    if b.n_out == 0:
+        return 0
+    return ca.Function("j", [v, cc, p], [ca.jacobian(b.fn(v, cc, p)[0], v)]).n_instructions()
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--nodes", type=int, default=101)
-    p.add_argument("--repeats", type=int, default=1)
-    p.add_argument("--max-iter", type=int, default=3000)
-    p.add_argument("--only", default=None, help="comma-separated variant names")
-    p.add_argument("--perturb", type=float, default=0.0,
-                   help="relative noise on the simulated guess in repeats after the first (e.g. 1e-10)")
-    args = p.parse_args()
-    model, hill = load_model(), get_hill("okurayama")
-    x0, u0 = default_initial_x()
-    t, X, U, T = forward_guess(model, hill, x0, u0, (0.0, 0.0))
-    sim = Simulator(model, hill)
-    base = dict(nodes=args.nodes, print_level=0, max_iter=args.max_iter, time_limit_s=3600.0)
-    variants = {
-        "ndi radau3 (default)": OcpSettings(**base),
-        "ndi radau3 no refinement": OcpSettings(**base),
-        "ndi radau3 cold fine stage": OcpSettings(**base),
-        "ndi radau3 MUMPS auto order": OcpSettings(mumps_pivot_order=7, **base),
-        "ndi radau5": OcpSettings(scheme="radau5", **base),
-        "ndi legendre3": OcpSettings(scheme="legendre3", **base),
-        "ndi trapezoidal": OcpSettings(scheme="trapezoidal", **base),
-        "ndi radau3 substeps 2": OcpSettings(substeps=2, **base),
-        # Two collocation intervals in each of the first 10 control intervals (the first
-        # ~0.4 s, where the default's local errors are 1e-3..6e-3 scaled, 1e-5 later).
-        "ndi radau3 graded take-off": OcpSettings(mesh=(2,) * 10 + (1,) * (args.nodes - 11), **base),
-        "ndi radau3 L-BFGS hist 30": OcpSettings(lbfgs_history=30, **base),
-        "ndi radau3 exact Hessian": OcpSettings(hessian="exact", **base),
-        "ndi radau3 jit (codegen)": OcpSettings(jit=True, **base),
-        "ndi radau3 CasADi Jacobian": OcpSettings(jacobian="casadi", **base),
-        "torque ABA radau3": OcpSettings(formulation="torque", **base),
-        # Effort of the torque problem is mean((tau / 100 N m)^2), not of excitations:
-        # with weight 1 it stops in a local optimum near the guess (measured ~48 m).
-        "torque ABA w_effort 0.01": OcpSettings(formulation="torque", w_effort=0.01, **base),
-    }
-    # The main job starts the fine grid warm (ocp.START_OPTIONS) from the coarse optimum.
-    cold_fine = {"ndi radau3 cold fine stage"}
-    refine = {"ndi radau3 (default)"}
-    if args.only:
-        keep = set(args.only.split(","))
-        variants = {k: v for k, v in variants.items() if k in keep}
-    problems = {}
-    for name, s in variants.items():
-        t0 = time.perf_counter()
-        fine, coarse = FlightOCP(model, hill, s), FlightOCP(model, hill, coarse_settings(s))
-        fine.solver("cold" if name in cold_fine else "warm"), coarse.solver()  # "resume" if on one grid
-        problems[name] = (coarse, fine, time.perf_counter() - t0)
-        print(f"built {name} in {problems[name][2]:.1f} s", flush=True)
-    rows = {k: [] for k in variants}
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--only", default=None, help="comma-separated row names")
+    ap.add_argument("--baseline", default=None, help="a commit to run beside (the code before issue 16)")
+    ap.add_argument("--json", default=None, help="write the raw rows here")
+    ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        return child(args.child)
+    names = args.only.split(",") if args.only else list(ROWS)
+    if args.baseline:
+        names = ["baseline"] + names
+    raw = {n: [] for n in names}
     for rep in range(args.repeats):
-        Xr = X * (1 + args.perturb * np.random.default_rng(rep).standard_normal(X.shape)) if rep else X
-        for name, (coarse, fine, _) in problems.items():
-            guess, x_init = ((t, Xr, U, T), x0) if fine.ndi else (torque_guess(model, t, Xr, U) + (T,), x0[:14])
-            c = coarse.solve(coarse.pack(*guess), x_init)
-            if c.stats["status"] in OK and name not in cold_fine:
-                w0, how = fine.warm(c.t, c.X, c.U, c.T)
+        for n in names:
+            if n == "baseline":
+                row = baseline(args.baseline)
             else:
-                w0, how = fine.pack(*((c.t, c.X, c.U, c.T) if c.stats["status"] in OK else guess)), "cold"
-            f = fine.solve(w0, x_init, start=how)
-            fine_s, fine_it = f.stats["solve_time_s"], f.stats["iterations"]
-            mesh = None
-            if name in refine and f.stats["status"] in OK:
-                mesh = refined_mesh(fine.settings.steps, local_errors(fine, sim, f, (0.0, 0.0)),
-                                    DEFAULT_REFINE_TOL, SUBSTEPS_MAX)
-            ref_s, ref_it = 0.0, 0
-            if mesh is not None:  # the refined problem depends on the fine optimum: built here, not timed
-                rocp = FlightOCP(model, hill, replace(fine.settings, mesh=mesh))
-                rocp.solver("warm")
-                w0, how = rocp.warm(f.t, f.X, f.U, f.T)
-                r = rocp.solve(w0, x_init, start=how)
-                ref_s, ref_it = r.stats["solve_time_s"], r.stats["iterations"]
-                f = r if r.stats["status"] in OK else f
-            rows[name].append((c.stats["solve_time_s"], c.stats["iterations"], fine_s, fine_it, ref_s, ref_it,
-                               f.stats["status"], f.stats["length_term"],
-                               replay_check(sim, T0 + f.t, f.X[0], f.U, (0.0, 0.0), f.stats["length_term"],
-                                            T0 + f.T)["landing_error_m"] if fine.ndi else float("nan")))
-            print(f"{name}: coarse {c.stats['solve_time_s']:.1f} s / {c.stats['iterations']} it, fine "
-                  f"{fine_s:.1f} s / {fine_it} it, refined {ref_s:.1f} s / {ref_it} it, {f.stats['status']}", flush=True)
-    print(f"\nflight OCP, {args.nodes} nodes after a {COARSE_NODES}-node start, median of {args.repeats} "
-          "(build time excluded)")
-    head = (f"{'variant':<26} {'build s':>8} {'coarse s':>9} {'it':>5} {'fine s':>8} {'it':>5} {'s/it':>6} "
-            f"{'ref s':>6} {'it':>4} {'total s':>8} {'ratio':>6} {'length m':>9} {'replay m':>9}  status")
-    print(head)
-    med = {k: statistics.median(r[0] + r[2] + r[4] for r in rs) for k, rs in rows.items()}
-    base_total = med.get("ndi radau3 (default)")
-    for name, rs in rows.items():
-        m = [statistics.median(r[i] for r in rs) for i in range(6)]
-        ratio = f"{med[name] / base_total:6.2f}" if base_total else "     -"
-        print(f"{name:<26} {problems[name][2]:8.1f} {m[0]:9.1f} {m[1]:5.0f} {m[2]:8.1f} {m[3]:5.0f} "
-              f"{m[2] / max(m[3], 1):6.2f} {m[4]:6.1f} {m[5]:4.0f} {med[name]:8.1f} {ratio} {rs[-1][7]:9.2f} "
-              f"{rs[-1][8]:+9.2f}  {rs[-1][6]}")
+                out = subprocess.run([sys.executable, __file__, "--child", n], capture_output=True, text=True,
+                                     env=dict(os.environ, CI="1"))
+                row = _parse(out)
+            raw[n].append(row)
+            print(f"[{rep + 1}/{args.repeats}] {n}: {row}", flush=True)
+    if args.json:
+        Path(args.json).write_text(json.dumps(raw, indent=1))
+    ref = statistics.median([r["wall_s"] for r in raw.get("closed loop", []) if "wall_s" in r] or [float("nan")])
+    print_table(raw, ref, args.repeats)
+
+
+def med(rows, k):
+    vals = [r[k] for r in rows if isinstance(r.get(k), (int, float))]
+    return statistics.median(vals) if vals else float("nan")
+
+
+def print_table(raw: dict, ref: float, repeats: int):
+    print(f"\nmedians of {repeats} runs (101 nodes, radau3; wall of optimise() or of the command)")
+    print(f"{'row':<28} {'start':>8} {'stages':>14} {'it':>5} {'s/it':>6} {'IPOPT s':>7} {'wall s':>7} "
+          f"{'vs closed':>9} {'length m':>9} {'replay m':>9}  status")
+    for n, rows in raw.items():
+        st = rows[-1].get("status", "?")
+        stages = "+".join(str(i) for i in rows[-1].get("stages", [])) or "-"
+        print(f"{n:<28} {str(rows[-1].get('start', '-')):>8} {stages:>14} {med(rows, 'iterations'):5.0f} "
+              f"{med(rows, 's_per_it'):6.3f} {med(rows, 'ipopt_s'):7.1f} {med(rows, 'wall_s'):7.1f} "
+              f"{med(rows, 'wall_s') / ref:9.2f} {med(rows, 'length_m'):9.2f} {med(rows, 'replay_m'):+9.2f}  {st}")
+    print("\nroofline (one iteration at 101 nodes):")
+    print(roofline())
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -21,9 +21,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from service.server import Server, ServiceConfig  # noqa: E402
-from service.worker import DEFAULT_JOB  # noqa: E402
-from skijump_pin.client import Client  # noqa: E402
+from skijump_pin.service.server import Server, ServiceConfig  # noqa: E402
+from skijump_pin.service.worker import DEFAULT_JOB  # noqa: E402
+from skijump_pin.service.client import Client  # noqa: E402
 
 
 def _ep():

@@ -4,7 +4,7 @@
 #include <pinocchio/algorithm/aba.hpp>
 
 namespace skijump {
-std::vector<::casadi::Function> dynamics_functions(const ModelSX& model) {
+std::vector<::casadi::Function> dynamics_functions(const ModelSX& model, const SX& theta) {
   using VectorSX = Eigen::Matrix<SX, Eigen::Dynamic, 1>;
   pinocchio::DataTpl<SX> data(model);
   const int nq = model.nq, nv = model.nv;
@@ -26,14 +26,14 @@ std::vector<::casadi::Function> dynamics_functions(const ModelSX& model) {
   SX M = SX::zeros(nv, nv);
   for (int i = 0; i < nv; ++i)
     for (int j = i; j < nv; ++j) { M(i, j) = data.M(i, j); M(j, i) = data.M(i, j); }
-  ::casadi::Function fM("M", {q}, {M}, {"q"}, {"M"});
+  ::casadi::Function fM("M", {q, theta}, {M}, {"q", "theta"}, {"M"});
 
-  ::casadi::Function fh("h", {q, v}, {to_sx(pinocchio::rnea(model, data, q_e, v_e, zero_e))},
-                        {"q", "v"}, {"h"});
-  ::casadi::Function frnea("rnea", {q, v, a}, {to_sx(pinocchio::rnea(model, data, q_e, v_e, a_e))},
-                           {"q", "v", "a"}, {"tau"});
-  ::casadi::Function faba("aba", {q, v, tau}, {to_sx(pinocchio::aba(model, data, q_e, v_e, tau_e))},
-                          {"q", "v", "tau"}, {"a"});
+  ::casadi::Function fh("h", {q, v, theta}, {to_sx(pinocchio::rnea(model, data, q_e, v_e, zero_e))},
+                        {"q", "v", "theta"}, {"h"});
+  ::casadi::Function frnea("rnea", {q, v, a, theta}, {to_sx(pinocchio::rnea(model, data, q_e, v_e, a_e))},
+                           {"q", "v", "a", "theta"}, {"tau"});
+  ::casadi::Function faba("aba", {q, v, tau, theta}, {to_sx(pinocchio::aba(model, data, q_e, v_e, tau_e))},
+                          {"q", "v", "tau", "theta"}, {"a"});
   return {fM, fh, frnea, faba};
 }
 }  // namespace skijump

@@ -6,7 +6,7 @@
 #include <stdexcept>
 
 namespace skijump {
-std::vector<::casadi::Function> kinematics_functions(const ModelSX& model,
+std::vector<::casadi::Function> kinematics_functions(const ModelSX& model, const SX& theta,
                                                      const std::vector<std::string>& frames) {
   using VectorSX = Eigen::Matrix<SX, Eigen::Dynamic, 1>;
   pinocchio::DataTpl<SX> data(model);
@@ -27,7 +27,7 @@ std::vector<::casadi::Function> kinematics_functions(const ModelSX& model,
     const auto vel = pinocchio::getFrameVelocity(model, data, id, pinocchio::LOCAL_WORLD_ALIGNED);
     for (int i = 0; i < 3; ++i) { P(i, k) = data.oMf[id].translation()[i]; V(i, k) = vel.linear()[i]; }
   }
-  ::casadi::Function fframes("frames", {q, v}, {P, V}, {"q", "v"}, {"p", "v_frame"});
+  ::casadi::Function fframes("frames", {q, v, theta}, {P, V}, {"q", "v", "theta"}, {"p", "v_frame"});
 
   pinocchio::computeJointJacobians(model, data, q_e);
   pinocchio::updateFramePlacements(model, data);
@@ -39,12 +39,12 @@ std::vector<::casadi::Function> kinematics_functions(const ModelSX& model,
     for (int i = 0; i < 6; ++i)
       for (int j = 0; j < nv; ++j) J(i, k * nv + j) = Jk(i, j);
   }
-  ::casadi::Function fjac("jacobians", {q}, {J}, {"q"}, {"J"});
+  ::casadi::Function fjac("jacobians", {q, theta}, {J}, {"q", "theta"}, {"J"});
 
   pinocchio::centerOfMass(model, data, q_e, v_e);
   SX c = SX::zeros(3), vc = SX::zeros(3);
   for (int i = 0; i < 3; ++i) { c(i) = data.com[0][i]; vc(i) = data.vcom[0][i]; }
-  ::casadi::Function fcom("com", {q, v}, {c, vc}, {"q", "v"}, {"com", "vcom"});
+  ::casadi::Function fcom("com", {q, v, theta}, {c, vc}, {"q", "v", "theta"}, {"com", "vcom"});
   return {fframes, fjac, fcom};
 }
 }  // namespace skijump

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sets up .venv with the package (and its compiled Pinocchio/CasADi generator) and the
-# test dependencies, from PyPI only.  Re-installs only when the sources of the compiled
-# part or the dependencies changed.  Usage: scripts/setup.sh
+# test dependencies, from PyPI only.  The Python part is installed in editable mode, so
+# the `skijump` command always runs this checkout's code; the compiled generator is
+# rebuilt only when its sources or the dependencies change.  Usage: scripts/setup.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
@@ -12,6 +13,6 @@ fi
 stamp=$(cat pyproject.toml CMakeLists.txt cpp/* | sha256sum | cut -c1-16)
 if [ "$(cat .venv/.skijump-stamp 2>/dev/null)" != "$stamp" ]; then
   echo "installing skijump-pin into .venv (compiles the Pinocchio/CasADi generator, a few minutes the first time)"
-  .venv/bin/python -m pip install -q ".[test]"
+  .venv/bin/python -m pip install -q -e ".[test]"
   echo "$stamp" > .venv/.skijump-stamp
 fi

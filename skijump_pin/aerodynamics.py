@@ -47,6 +47,7 @@ BODIES = ("torso", "arms", "legs", "ski_left", "ski_right")
 # ski width 0.11 m (FIS 105-118 mm).
 WIDTH_FRACTION = {"torso": 0.20, "arms": 0.10, "legs": 0.17}
 SKI_WIDTH = 0.11
+GEOMETRY_BODIES = ("torso", "arms", "legs", "ski")
 EPS = 1e-3  # m/s, smooths |.| at zero speed: sqrt(x^2 + eps^2) - eps (exactly 0 at 0)
 
 # Reference posture of the calibration data (Mueller et al. 1996 via PHYSICS.md):
@@ -233,18 +234,34 @@ def lift_drag(F, v_air):
     return ca.dot(total, lift_dir), drag
 
 
-def aero_function(model, coeffs: AeroCoefficients = None, rho=RHO) -> ca.Function:
-    """casadi Function (q, v, wind[2]) -> (Q 7, F 3x5 per-body totals, alpha 5, lift, drag)."""
-    q, v, wind = ca.SX.sym("q", model.nq), ca.SX.sym("v", model.nq), ca.SX.sym("wind", 2)
-    P, V = model.frames(q, v)
-    geom = body_geometry(model)
-    F_cp, F_ac, alpha = forces(P, V, wind, geom, coeffs, rho)
-    Q = generalised_force(F_cp, F_ac, model.jacobians(q), model.nq)
+def aero_env_function(model) -> ca.Function:
+    """casadi Function (q, v, env) -> (Q 7, F 3x5 per-body totals, alpha 5, lift, drag),
+    env the environment vector (environment.py: wind, air density, multipliers, geometry,
+    body parameters)."""
+    from . import environment
+
+    q, v, env = ca.SX.sym("q", model.nq), ca.SX.sym("v", model.nq), environment.symbol(model)
+    e = environment.split(env)
+    m = model.at(e["theta"])
+    P, V = m.frames(q, v)
+    F_cp, F_ac, alpha = forces(P, V, e["wind"], e["geometry"], e["coeffs"], e["rho"])
+    Q = generalised_force(F_cp, F_ac, m.jacobians(q), model.nq)
     F = F_cp + F_ac  # per-body totals, for reporting
-    vc = model.com(q, v)[1] - ca.vertcat(wind[0], 0, wind[1])
+    vc = m.com(q, v)[1] - ca.vertcat(e["wind"][0], 0, e["wind"][1])
     L, D = lift_drag(F, vc)
-    return ca.Function("aero", [q, v, wind], [Q, F, alpha, L, D], ["q", "v", "wind"],
+    return ca.Function("aero", [q, v, env], [Q, F, alpha, L, D], ["q", "v", "env"],
                        ["Q", "F", "alpha", "lift", "drag"])
+
+
+def aero_function(model, coeffs: AeroCoefficients = None, rho=RHO) -> ca.Function:
+    """casadi Function (q, v, wind[2]) -> (Q 7, F 3x5 per-body totals, alpha 5, lift, drag)
+    for this jumper, these multipliers and this air density."""
+    from . import environment
+
+    q, v, wind = ca.SX.sym("q", model.nq), ca.SX.sym("v", model.nq), ca.SX.sym("wind", 2)
+    env = ca.vertcat(wind, ca.DM(environment.vector(model, (0.0, 0.0), rho, coeffs)[2:]))
+    out = aero_env_function(model)(q, v, env)
+    return ca.Function("aero", [q, v, wind], list(out), ["q", "v", "wind"], ["Q", "F", "alpha", "lift", "drag"])
 
 
 def reference_state(model, alpha_ski_deg, speed=26.0, posture_deg=None):

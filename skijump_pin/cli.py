@@ -7,7 +7,15 @@ import json
 import sys
 
 from .anthropometry import Anthropometry
-from .request import DEFAULT_REFINE_TOL, DEFAULT_SUBSTEPS
+from .request import (DEFAULT_MAX_ITER, DEFAULT_REFINE_TOL, DEFAULT_SUBSTEPS, DEFAULT_TIME_LIMIT,
+                      TIME_LIMIT_RANGE)
+
+
+def local_store():
+    """The CLI's store of earlier optima (solutions.py): a solve starts from the nearest."""
+    from .model import cache_dir
+
+    return cache_dir() / "store"
 
 
 def _jumper_args(p: argparse.ArgumentParser) -> None:
@@ -35,7 +43,7 @@ def _request(args):
     from .request import parse_request
 
     settings = {"nodes": args.nodes, "scheme": args.scheme, "substeps": args.substeps, "max_iter": args.max_iter,
-                "refine_tol": args.refine_tol}
+                "refine_tol": args.refine_tol, "time_limit_s": args.time_limit}
     weights = {k: w for k, w in (("length", args.w_length), ("effort", args.w_effort),
                                                     ("smooth", args.w_smooth)) if w is not None}
     if weights:
@@ -55,15 +63,17 @@ def cmd_optimise(args) -> int:
 
     from .jobs import _model, load_warm_start, optimise, write_outputs
     from .hill import get_hill
-    from .results import summary_table
+    from .results import SOLUTION_FILE, summary_table
 
     req = _request(args)
     quiet = args.json or args.quiet
-    if not 1 <= args.time_limit <= 3600:
-        raise ValueError(f"--time-limit must be in 1..3600 s, got {args.time_limit}")
     warm = load_warm_start(args.warm_start, "--warm-start") if args.warm_start else None
-    result = optimise(req, print_level=0 if quiet else 5, time_limit_s=args.time_limit, warm_start=warm)
+    store = local_store()
+    result = optimise(req, print_level=0 if quiet else 5, warm_start=warm, store=[store])
     files = write_outputs(result, Path(args.out), _model(req.jumper), get_hill(req.hill))
+    if result.solution is not None and result.solution.meta.get("converged"):
+        result.solution.meta["source"] = str(Path(args.out).resolve())
+        result.solution.save(store / req.hash[:32] / SOLUTION_FILE)
     summary = result.summary()
     summary["files"] = {k: str(Path(args.out) / v) for k, v in files.items()}
     if args.json:
@@ -106,9 +116,11 @@ def _job_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--w-effort", type=float, default=None, help="weight of the control effort (default 1)")
     p.add_argument("--w-smooth", type=float, default=None,
                    help="weight of the excitation-rate penalty (default 0.01)")
-    p.add_argument("--time-limit", type=float, default=1800.0,
-                   help="wall-time budget of the job (all its solves), s (1..3600; default 1800)")
-    p.add_argument("--max-iter", type=int, default=3000, help="IPOPT iteration limit")
+    p.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT,
+                   help=f"wall-time budget of the job (all its solves), s ({TIME_LIMIT_RANGE[0]:g}.."
+                        f"{TIME_LIMIT_RANGE[1]:g}; default {DEFAULT_TIME_LIMIT:g})")
+    p.add_argument("--max-iter", type=int, default=DEFAULT_MAX_ITER,
+                   help=f"IPOPT iterations of the whole job (default {DEFAULT_MAX_ITER})")
     p.add_argument("--initial", default=None,
                    help='initial-state overrides as JSON, e.g. \'{"torso_pitch_deg": 18}\'')
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
@@ -131,7 +143,7 @@ def main(argv=None) -> int:
     ps = sub.add_parser("simulate", help="forward-simulate a jump with the initial posture held")
     _job_args(ps)
     ps.set_defaults(func=cmd_simulate)
-    from service.cli import add_cli
+    from .service.cli import add_cli
 
     add_cli(sub)
     args = p.parse_args(argv)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-SCHEMES = ("radau3", "radau5", "legendre3", "trapezoidal")
+from .request import SCHEMES
 
 
 @dataclass(frozen=True)

@@ -57,25 +57,35 @@ def dynamics(model, opts: FlightOptions = FlightOptions(), joints=None, decouple
                        ["x", "u", "wind"], ["xdot", "tau", "F", "alpha", "lift", "drag"])
 
 
+def gaps_of(m, hill, q):
+    """Height of each CONTACT_FRAMES point above the hill profile [m]; m: a JumperModel or
+    its functions at other body parameters (JumperModel.at)."""
+    P, _ = m.frames(q, ca.SX.zeros(NQ))
+    return ca.vertcat(*[P[2, m.frame_index(n)] - hill.z(P[0, m.frame_index(n)]) for n in CONTACT_FRAMES])
+
+
+def measure_x_of(m, q):
+    """x of the point where the jump length is measured (MEASURE_FRAME)."""
+    P, _ = m.frames(q, ca.SX.zeros(NQ))
+    return P[0, m.frame_index(MEASURE_FRAME)]
+
+
 def contact_gaps(model, hill) -> ca.Function:
     """gaps(q) -> height of each CONTACT_FRAMES point above the hill profile [m]."""
     q = ca.SX.sym("q", NQ)
-    P, _ = model.frames(q, ca.SX.zeros(NQ))
-    gaps = [P[2, model.frame_index(n)] - hill.z(P[0, model.frame_index(n)]) for n in CONTACT_FRAMES]
-    return ca.Function("gaps", [q], [ca.vertcat(*gaps)], ["q"], ["gaps"])
+    return ca.Function("gaps", [q], [gaps_of(model, hill, q)], ["q"], ["gaps"])
 
 
 def contact_gap_rates(model, hill) -> ca.Function:
     """gap_rates(q, v) -> d/dt of contact_gaps [m/s] (negative: approaching the hill)."""
     q, v = ca.SX.sym("q", NQ), ca.SX.sym("v", NQ)
-    g = contact_gaps(model, hill)(q)
+    g = gaps_of(model, hill, q)
     return ca.Function("gap_rates", [q, v], [ca.jtimes(g, q, v)], ["q", "v"], ["gap_rates"])
 
 
 def measure_x(model) -> ca.Function:
     q = ca.SX.sym("q", NQ)
-    P, _ = model.frames(q, ca.SX.zeros(NQ))
-    return ca.Function("measure_x", [q], [P[0, model.frame_index(MEASURE_FRAME)]])
+    return ca.Function("measure_x", [q], [measure_x_of(model, q)])
 
 
 def initial_muscle_state(q0, joints=None) -> tuple[np.ndarray, np.ndarray]:

@@ -2,34 +2,53 @@
 
 `optimise()` is the library call (request in, `Result` out); `run_job()` adds the files
 and is what the CLI and the Zenoh service run.  Both are thin: the physics lives in
-model / aerodynamics / muscles / ndi / flight, the transcription in ocp.
+model / aerodynamics / muscles / ndi / formulations, the problem in problem.py, the
+method in transcription.py and solver.py.
+
+Where a solve starts (`solver.start` in the result says which, and from how far):
+  1. an earlier result the caller names (`warm_start`);
+  2. the nearest stored optimum of the same problem (`store`: the service's store, the
+     CLI's local store; solutions.nearest) within the distance of `near`;
+  3. the default case's optimum shipped with the package (solutions.NOMINAL_DIR);
+  4. a forward simulation with the initial posture held, through a coarse grid (mesh
+     continuation).
+A stored optimum of the same mesh restarts IPOPT from its primal-dual solution with the
+exact Hessian; one of another grid is interpolated.  If a start from a stored optimum
+fails, the job solves again from the simulation.
 """
 from __future__ import annotations
 
 import functools
+import math
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Optional
 
-import casadi as ca
 import numpy as np
 
-from . import flight
+from . import environment, flight
 from .anthropometry import Anthropometry
 from .hill import get_hill
-from .model import load_model
+from .initial_state import EQ7
 from .mesh import refined_mesh
-from .ocp import SUBSTEPS_MAX, FlightOCP, OcpSettings, OcpSolution
-from .request import JumpRequest, Settings, Wind
+from .model import load_model
+from .problem import FlightProblem, ProblemSettings, Weights
+from .request import MAX_ITER_RANGE, TIME_LIMIT_RANGE, JumpRequest, Settings, Wind
 from .results import SUMMARY_FILE, TIMESERIES_FILE, Result, jsonable, landing_metrics, summary_table
 from .simulate import T0, Simulator, default_initial_x, interval_errors, replay_check
+from .solutions import NOMINAL_DIR, SOLUTION_FILE, StoredSolution, nearest
+from .solver import Solver, SolverSettings
+from .transcription import SUBSTEPS_MAX, Collocation, Discretisation
 
 # Weights of the cost (Eq. 6): length in units of 100 m against the mean squared
-# excitation; 1:1 makes 1 m of length worth a 0.1 change of all excitations' RMS.
-# The excitation-rate weight (ocp.py) 0.01 makes an excitation swing of 0.35 at every
-# node cost about 1 m while a smooth 0-to-1 ramp over 0.5 s costs under 1 cm.
-DEFAULT_WEIGHTS = {"length": 1.0, "effort": 1.0, "smooth": 0.01}
+# activation; 1:1 makes 1 m of length worth a 0.1 change of all activations' RMS.  The
+# excitation-rate weight 0.01 makes an excitation swing of 0.35 at every node cost about
+# 1 m while a smooth 0-to-1 ramp over 0.5 s costs under 1 cm.
+DEFAULT_WEIGHTS = Weights()
 COARSE_NODES = 26  # first solve on a coarse grid, then refine (mesh continuation)
+NEAR_MAX = 3.0  # a stored optimum farther than this (solutions.distance) is not used as a start
+JOB_FORMULATIONS = ("reduced", "closed_loop", "implicit", "implicit_body")  # muscle-driven: results need muscles
 
 
 @functools.lru_cache(maxsize=8)
@@ -38,33 +57,72 @@ def _model(a: Anthropometry):
 
 
 @functools.lru_cache(maxsize=8)
-def _ocp(a: Anthropometry, hill_key, settings: OcpSettings) -> FlightOCP:
-    """Built problems (and their solvers) are reused across requests in one process:
-    the initial state and the wind are NLP parameters."""
-    return FlightOCP(_model(a), get_hill(hill_key), settings)
+def _problem(structure_key: str, hill_key, settings: ProblemSettings) -> FlightProblem:
+    """One problem per body structure, hill and problem settings: every jumper of the
+    structure is a parameter of it (environment.py)."""
+    model = _model(Anthropometry())
+    if model.structure_key != structure_key:
+        raise ValueError("a problem for another body structure than the generated jumper's")
+    return FlightProblem(model, get_hill(hill_key), settings)
 
 
-def ocp_settings(s: Settings, **extra) -> OcpSettings:
-    """OcpSettings from a request's settings; library callers may override any field."""
-    w = {k: (getattr(s.weights, k) if getattr(s.weights, k) is not None else v)
-         for k, v in DEFAULT_WEIGHTS.items()}
-    fields = dict(nodes=s.nodes, scheme=s.scheme, substeps=s.substeps, w_length=float(w["length"]),
-                  w_effort=float(w["effort"]), w_smooth=float(w["smooth"]), time_limit_s=float(s.time_limit_s),
-                  max_iter=int(s.max_iter))
-    fields.update(extra)
-    return OcpSettings(**fields)
+@functools.lru_cache(maxsize=32)
+def _solver(problem: FlightProblem, disc: Discretisation, settings: SolverSettings) -> Solver:
+    """Built problems and their solvers are reused across requests in one process."""
+    return Solver(Collocation(problem, disc), settings)
 
 
-def coarse_settings(settings: OcpSettings) -> OcpSettings:
-    """The first stage of the mesh continuation: COARSE_NODES nodes, one collocation
-    interval each (from the simulated guess, 26 x 2 took 665 iterations, 26 x 1 ~180)."""
-    return replace(settings, nodes=COARSE_NODES, substeps=1, mesh=None)
+@dataclass
+class Stage:
+    """One solve: its collocation, solution and unpacked trajectory."""
+    colloc: Collocation
+    sol: object  # solver.Solution
+    traj: dict  # Collocation.unpack
+    env: np.ndarray
+
+    @property
+    def stats(self) -> dict:
+        return self.sol.stats
+
+    def converged(self) -> bool:
+        return bool(self.stats["success"]) or self.stats["status"] == "Solved_To_Acceptable_Level"
+
+    def physical(self) -> np.ndarray:
+        """The physical states (Ns, 38) at the state nodes."""
+        return self.colloc.form.physical_trajectory(self.traj["X"])
+
+    def times(self) -> np.ndarray:
+        return self.colloc.state_times(self.traj["T"])
 
 
-def local_errors(ocp: FlightOCP, sim: Simulator, sol: OcpSolution, wind) -> np.ndarray:
+def request_params(request: JumpRequest) -> dict:
+    """The request's numbers that the distance between requests is measured in."""
+    a, w = request.jumper, request.settings.weights
+    weights = {k: getattr(w, k) if getattr(w, k) is not None else getattr(DEFAULT_WEIGHTS, k)
+               for k in ("length", "effort", "smooth")}
+    return {"mass": a.mass, "height": a.height, "ski_length": a.ski_length,
+            "wind_u": request.wind.u, "wind_w": request.wind.w,
+            "initial": {**{k: float(v) for k, v in EQ7.items()}, **dict(request.settings.initial)},
+            "weights": weights}
+
+
+def problem_key(problem: FlightProblem, colloc: Collocation) -> dict:
+    """What a stored solution must match to start this problem (solutions.KEY_FIELDS)."""
+    d = colloc.disc
+    return {"formulation": problem.settings.formulation, "activation_margin": problem.settings.activation_margin,
+            "scheme": d.scheme, "nodes": d.nodes, "substeps": d.substeps, "mesh": list(d.steps),
+            "carry_end_point": d.carry_end_point, "hill": repr(problem.hill.data),
+            "structure": problem.model.structure_key, "nw": colloc.nw, "ng": colloc.ng}
+
+
+def local_errors(stage: Stage, sim: Simulator, wind) -> np.ndarray:
     """Each collocation interval's local error (simulate.interval_errors) in the NLP's
-    scaled units, largest over the states."""
-    E = interval_errors(sim, sol.t, sol.X, sol.U, wind) / ocp.scales()
+    scaled units of the physical state, largest over the states."""
+    from .formulations.closed_loop import body_scale
+    from .formulations.muscle_rows import scale
+
+    sc = np.concatenate([body_scale(), scale(5.0)])
+    E = interval_errors(sim, stage.times(), stage.physical(), stage.traj["U_states"], wind) / sc
     return np.max(np.abs(E), axis=1)
 
 
@@ -75,81 +133,150 @@ def forward_guess(model, hill, x0, u0, wind):
     return s.t - T0, s.x, np.repeat(u0[None, :], len(s.t), axis=0), float(s.t[-1] - T0)
 
 
+def _disc(settings: Settings, extra: dict) -> Discretisation:
+    """The request's discretisation, with the library's overrides (Discretisation fields)."""
+    extra = dict(extra)
+    if extra.get("mesh") is not None:
+        extra["mesh"] = tuple(extra["mesh"])
+    return Discretisation(nodes=settings.nodes, scheme=settings.scheme, substeps=settings.substeps, **extra)
+
+
+def _weights(settings: Settings) -> Weights:
+    w = settings.weights
+    return Weights(**{k: float(getattr(w, k)) for k in ("length", "effort", "smooth") if getattr(w, k) is not None})
+
+
+class _Job:
+    """The solves of one request: parameters, starts, stages and the time budget."""
+
+    def __init__(self, request, progress, should_stop, print_level, store, problem: ProblemSettings,
+                 disc_extra: dict, solver_extra: dict, use_nominal=True):
+        self.request = request
+        self.model = _model(request.jumper)
+        self.hill = get_hill(request.hill)
+        if problem.formulation not in JOB_FORMULATIONS:
+            raise ValueError(f"formulation must be one of {', '.join(JOB_FORMULATIONS)}, got {problem.formulation!r}")
+        self.problem = _problem(self.model.structure_key, request.hill, problem)
+        self.wind = (request.wind.u, request.wind.w)
+        self.x0, self.u0 = default_initial_x(dict(request.settings.initial))
+        self.env = environment.vector(self.model, self.wind)
+        self.weights = _weights(request.settings)
+        self.p = self.problem.parameters(self.x0, self.env, self.weights)
+        self.print_level, self.store, self.solver_extra = print_level, store, solver_extra
+        self.use_nominal = use_nominal
+        self.disc = _disc(request.settings, disc_extra)
+        self.fixed_mesh = disc_extra.get("mesh") is not None
+        self.params = request_params(request)
+        self.iterations, self.progress, self.should_stop = [], progress, should_stop
+        s = request.settings
+        self.t_start = time.perf_counter()
+        # time_limit_s and max_iter are the budget of the whole job (all its solves), so a
+        # service job ends before its hard wall limit: the iteration callback stops IPOPT.
+        self.deadline = self.t_start + s.time_limit_s
+        self.time_limit, self.max_iter = s.time_limit_s, s.max_iter
+        self.iter_left = s.max_iter
+
+    def report(self, entry):
+        self.iterations.append(entry)
+        if self.progress is not None:
+            self.progress(entry)
+
+    def cancelled(self) -> bool:
+        return self.should_stop is not None and self.should_stop()
+
+    def out_of_budget(self) -> bool:
+        return time.perf_counter() > self.deadline or self.iter_left <= 0
+
+    def solver(self, disc: Discretisation, start: str) -> Solver:
+        """The built solver of a grid (cached); the job's iteration and time budgets are
+        kept by the iteration callback (solve), so one solver serves every request."""
+        extra = {"max_iter": MAX_ITER_RANGE[1], "time_limit_s": TIME_LIMIT_RANGE[1], **self.solver_extra}
+        return _solver(self.problem, disc, SolverSettings(print_level=self.print_level, **extra))
+
+    def solve(self, disc: Discretisation, w0, start: str, lam=None) -> Stage:
+        solver = self.solver(disc, start)
+        first = len(self.iterations)
+
+        def stop():  # the first report is IPOPT's iteration 0
+            return self.cancelled() or time.perf_counter() > self.deadline \
+                or len(self.iterations) - first - 1 >= self.iter_left
+
+        kw = {"lam_g0": lam[0], "lam_x0": lam[1]} if lam is not None else {}
+        sol = solver.solve(w0, self.p, start=start, progress=self.report, should_stop=stop, **kw)
+        self.iter_left -= sol.stats["iterations"]
+        if sol.stats["status"] == "User_Requested_Stop" and not self.cancelled():
+            if time.perf_counter() > self.deadline:
+                sol.stats.update(status="Maximum_WallTime_Exceeded", success=False,
+                                 message=f"the job's time limit of {self.time_limit:g} s was reached")
+            else:
+                sol.stats.update(status="Maximum_Iterations_Exceeded", success=False,
+                                 message=f"the job's iteration limit of {self.max_iter} was reached")
+        c = solver.colloc
+        return Stage(c, sol, c.unpack(sol.w), self.env)
+
+    def pack_physical(self, colloc: Collocation, t, X, U, T):
+        """Decision vector from a physical trajectory (states (n, 38) at the times t)."""
+        Xf, Af = colloc.form.from_physical(X)
+        return colloc.pack(t, Xf, U, T, self.env, A=(t, Af) if colloc.form.nz else None)
+
+
 def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: Result | None = None,
-             print_level: int = 5, **ocp_extra) -> Result:
-    """Solve the flight OCP for `request`; never raises for solver failures."""
-    t_start = time.perf_counter()
-    model = _model(request.jumper)
-    hill = get_hill(request.hill)
-    wind = (request.wind.u, request.wind.w)
-    x0, u0 = default_initial_x(dict(request.settings.initial))
-    settings = ocp_settings(request.settings, print_level=print_level, **ocp_extra)
-    iterations = []
+             print_level: int = 5, store=None, use_nominal: bool = True, problem: ProblemSettings | None = None,
+             discretisation: dict | None = None, solver: dict | None = None,
+             coarse_nodes: int = COARSE_NODES) -> Result:
+    """Solve the flight OCP for `request`; never raises for solver failures.
 
-    def report(entry):
-        iterations.append(entry)
-        if progress is not None:
-            progress(entry)
-
-    # time_limit_s is the budget of the whole job (problem builds and all its solves:
-    # coarse start, fine grid, refinement), so a service job ends before its hard wall
-    # limit (time_limit_s + grace): the iteration callback stops IPOPT once it is spent.
-    deadline = t_start + settings.time_limit_s
-
-    def cancelled():
-        return should_stop is not None and should_stop()
-
-    def stop():
-        return cancelled() or time.perf_counter() > deadline
-
-    def solve(problem: FlightOCP, w0, start) -> OcpSolution:
-        sol = problem.solve(w0, x0, wind, report, stop, start=start)
-        if sol.stats["status"] == "User_Requested_Stop" and not cancelled():
-            sol.stats.update(status="Maximum_WallTime_Exceeded",
-                             message=f"the job's time limit of {settings.time_limit_s:g} s was reached")
-        return sol
-
-    if warm_start is not None and request.settings.refine_tol > 0 and settings.mesh is None:
-        settings = _earlier_mesh(settings, warm_start)
-    ocp = _ocp(request.jumper, request.hill, settings)
-    earlier = None
-    if warm_start is not None:
-        earlier = (warm_start.t - warm_start.t[0], _state_matrix(warm_start),
-                   warm_start.excitations, float(warm_start.t[-1] - warm_start.t[0]))
-    else:
-        guess = forward_guess(model, hill, x0, u0, wind)
-        if settings.nodes * settings.substeps > COARSE_NODES:
-            # Mesh continuation: the coarse problem turns the (poor) simulated guess into
-            # a near-optimal one cheaply; the fine grid starts from its interpolation.
-            coarse = _ocp(request.jumper, request.hill, coarse_settings(settings))
-            csol = solve(coarse, coarse.pack(*guess, wind=wind), "cold")
-            if _converged(csol):
-                earlier = (csol.t, csol.X, csol.U, csol.T)
-    w0, start = ocp.warm(*earlier, wind=wind) if earlier else (ocp.pack(*guess, wind=wind), "cold")
-    sol = solve(ocp, w0, start)
+    The settings come in three parts, as the method is apart from the problem:
+    problem: ProblemSettings (the formulation; default the reduced one);
+    discretisation: overrides of the request's transcription.Discretisation (e.g. a
+      graded `mesh`, which also turns the refinement off);
+    solver: solver.SolverSettings fields (e.g. hessian).
+    store: folders of earlier results (each with solution.npz) to start from the nearest
+    of; use_nominal: whether the shipped default optimum may start the solve;
+    coarse_nodes: the grid of the first stage from the simulation (0: none)."""
+    job = _Job(request, progress, should_stop, print_level, store, problem or ProblemSettings(),
+               discretisation or {}, solver or {}, use_nominal)
+    job.coarse_nodes = coarse_nodes
+    start = _start(job, warm_start)
+    stage = start["stage"]
+    if stage is None or (not stage.converged() and start["kind"] != "cold" and not job.out_of_budget()
+                         and not job.cancelled()):
+        if stage is not None:  # a stored start that did not converge: from the simulation
+            start["fallback"] = {"from": start["kind"], "status": stage.stats["status"],
+                                 "iterations": stage.stats["iterations"]}
+        stage = _cold(job, job.disc)
+        start["kind"] = "cold"
     sim = _simulator(request.jumper, request.hill)
     e, refinement = None, None
     tol = request.settings.refine_tol
-    if tol > 0 and settings.mesh is None and _converged(sol) and not stop():
-        e = local_errors(ocp, sim, sol, wind)  # about 0.5 s at 101 nodes
-        mesh = refined_mesh(settings.steps, e, tol, SUBSTEPS_MAX)
+    # One pass from the uniform mesh: a start on a refined mesh (a stored optimum's) keeps
+    # it, since splitting again from a refined optimum measured costly and no better.
+    if tol > 0 and not job.fixed_mesh and stage.colloc.disc.mesh is None and stage.converged() \
+            and not job.out_of_budget():
+        e = local_errors(stage, sim, job.wind)  # about 0.5 s at 101 nodes
+        mesh = refined_mesh(stage.colloc.disc.steps, e, tol, SUBSTEPS_MAX)
         if mesh is not None:
-            fine = replace(settings, mesh=mesh)
-            rocp = _ocp(request.jumper, request.hill, fine)
-            rsol = solve(rocp, *rocp.warm(sol.t, sol.X, sol.U, sol.T, wind=wind))
-            refinement = _refinement_report(tol, settings.steps, mesh, sol, e, rsol)
+            fine = replace(stage.colloc.disc, mesh=mesh)
+            colloc = job.solver(fine, "warm").colloc
+            w0 = job.pack_physical(colloc, stage.times(), stage.physical(), stage.traj["U_states"], stage.traj["T"])
+            rstage = job.solve(fine, w0, "warm")
+            refinement = _refinement_report(tol, stage, mesh, e, rstage)
             if refinement["adopted"]:
-                sol, ocp, settings = rsol, rocp, fine
-                e = local_errors(ocp, sim, sol, wind)
-    sol.stats["total_time_s"] = time.perf_counter() - t_start
+                stage = rstage
+                e = local_errors(stage, sim, job.wind)
+    stats = dict(stage.stats)
+    stats["total_time_s"] = time.perf_counter() - job.t_start
+    stats["started_from"] = _start_report(start)
+    stats.update(_solution_report(job, stage))
     if refinement is not None:
-        sol.stats["refinement"] = refinement
-    result = make_result(model, hill, request, settings, sol, iterations)
+        stats["refinement"] = refinement
+    result = make_result(job.model, job.hill, request, stage, stats, job.iterations)
+    result.solution = _stored(job, stage)
     try:  # about 1.5 s: how far the discretised optimum is from the simulated jump
-        result.replay = jsonable(replay_check(sim, result.t, sol.X[0], result.excitations, wind,
+        result.replay = jsonable(replay_check(sim, result.t, stage.physical()[0], result.excitations, job.wind,
                                               result.jump_length, result.flight_time))
         if e is None:
-            e = local_errors(ocp, sim, sol, wind)
+            e = local_errors(stage, sim, job.wind)
         if np.isfinite(e).any():
             k = int(np.nanargmax(e))
             result.replay.update(local_error_max=float(e[k]), local_error_at_s=float(result.t[k]),
@@ -159,35 +286,148 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
     return result
 
 
-def _refinement_report(tol, steps, mesh, uniform: OcpSolution, errors, refined: OcpSolution) -> dict:
+def _start(job: _Job, warm_start: Optional[Result]) -> dict:
+    """Solve from the best start available (module docstring); the report says which."""
+    if warm_start is not None:
+        return _from_result(job, warm_start, "given")
+    base_key = problem_key(job.problem, job.solver(job.disc, "cold").colloc)
+    folders = [Path(f) for f in (job.store or [])]
+    sol, d = nearest(folders, base_key, job.params) if folders else (None, math.inf)
+    kind = "nearest"
+    if job.use_nominal and (sol is None or d > NEAR_MAX):
+        nsol, nd = nearest([NOMINAL_DIR], base_key, job.params)
+        if nsol is not None and nd < d:
+            sol, d, kind = nsol, nd, "nominal"
+    if sol is not None and d <= NEAR_MAX:
+        return _from_solution(job, sol, kind, d)
+    return {"kind": "cold", "stage": None}
+
+
+def _adopt_mesh(job: _Job, mesh) -> Discretisation:
+    """The request's discretisation on a stored result's state mesh, if that is a mesh of
+    the request's grid (a refined earlier result restarts on its refined mesh)."""
+    mesh = tuple(mesh or ())
+    if job.disc.mesh is not None or len(mesh) != job.disc.nodes - 1:
+        return job.disc
+    try:
+        return replace(job.disc, mesh=None if set(mesh) == {job.disc.substeps} else mesh)
+    except (TypeError, ValueError):
+        return job.disc
+
+
+def _from_solution(job: _Job, sol: StoredSolution, kind: str, distance: float) -> dict:
+    """Start from a stored primal-dual solution of this problem: on its own mesh from its
+    multipliers too, or interpolated from another grid of the same request."""
+    report = {"kind": kind, "distance": distance, "from": _source(sol)}
+    disc = _adopt_mesh(job, sol.key.get("mesh"))
+    colloc = job.solver(disc, "neighbour").colloc
+    if sol.fits(problem_key(job.problem, colloc)):
+        report["stage"] = job.solve(disc, sol.w, "neighbour", lam=(sol.lam_g, sol.lam_x))
+        return report
+    src = _stored_trajectory(job, sol)
+    if src is None:
+        return {"kind": "cold", "stage": None}
+    colloc = job.solver(job.disc, "warm").colloc
+    report["stage"] = job.solve(job.disc, job.pack_physical(colloc, *src), "warm")
+    report["interpolated"] = True
+    return report
+
+
+def _source(sol: StoredSolution) -> str:
+    """What a stored solution is, for the summary: "nominal", the CLI's output folder, or
+    the service's job id (its folder's name; never a server path)."""
+    return sol.meta.get("source") or (sol.path.parent.name if sol.path is not None else "?")
+
+
+def _stored_trajectory(job: _Job, sol: StoredSolution):
+    """(t, physical X, U at the states, T) of a stored solution of this problem on its own
+    grid (rebuilt from its key), or None."""
+    k = sol.key
+    try:
+        disc = Discretisation(nodes=k["nodes"], scheme=k["scheme"], substeps=k["substeps"],
+                              carry_end_point=bool(k.get("carry_end_point", False)))
+        mesh = tuple(k["mesh"])
+        if set(mesh) != {disc.substeps}:
+            disc = replace(disc, mesh=mesh)
+        colloc = job.solver(disc, "warm").colloc
+    except (KeyError, TypeError, ValueError):
+        return None
+    if not sol.fits(problem_key(job.problem, colloc)):
+        return None
+    u = colloc.unpack(sol.w)
+    return (colloc.state_times(u["T"]), colloc.form.physical_trajectory(u["X"]), u["U_states"], u["T"])
+
+
+def _from_result(job: _Job, earlier: Result, kind: str) -> dict:
+    """Start from an earlier result: from its primal-dual solution if it is one of this
+    problem, else from its states (on its own grid the collocation points are recovered
+    and IPOPT resumes; from another grid or formulation they are interpolated)."""
+    disc = _adopt_mesh(job, (earlier.settings or {}).get("mesh"))
+    sol = earlier.solution
+    if sol is not None and sol.fits(problem_key(job.problem, job.solver(disc, "neighbour").colloc)):
+        return _from_solution(job, sol, kind, 0.0)
+    colloc = job.solver(disc, "resume").colloc
+    t = earlier.t - earlier.t[0]
+    X = np.hstack([earlier.q, earlier.v, earlier.muscle_states])
+    T = float(t[-1])
+    start = "resume" if colloc.on_grid(t, T) else "warm"
+    stage = job.solve(disc, job.pack_physical(colloc, t, X, earlier.excitations, T), start)
+    return {"kind": kind, "distance": 0.0, "from": "result states", "stage": stage}
+
+
+def _cold(job: _Job, disc: Discretisation) -> Stage:
+    """From the simulated guess; through the coarse grid when the grid is finer."""
+    guess = forward_guess(job.model, job.hill, job.x0, job.u0, job.wind)
+    if job.coarse_nodes and disc.nodes * max(disc.steps) > job.coarse_nodes:
+        coarse = Discretisation(nodes=job.coarse_nodes, scheme=disc.scheme, carry_end_point=disc.carry_end_point)
+        cstage = job.solve(coarse, job.pack_physical(job.solver(coarse, "cold").colloc, *guess), "cold")
+        if cstage.converged() and not job.out_of_budget():
+            colloc = job.solver(disc, "warm").colloc
+            w0 = job.pack_physical(colloc, cstage.times(), cstage.physical(), cstage.traj["U_states"],
+                                   cstage.traj["T"])
+            return job.solve(disc, w0, "warm")
+        if not cstage.converged():
+            return cstage if disc.nodes == job.coarse_nodes else job.solve(
+                disc, job.pack_physical(job.solver(disc, "cold").colloc, *guess), "cold")
+    return job.solve(disc, job.pack_physical(job.solver(disc, "cold").colloc, *guess), "cold")
+
+
+def _start_report(start: dict) -> dict:
+    out = {k: v for k, v in start.items() if k != "stage"}
+    if isinstance(out.get("distance"), float) and not math.isfinite(out["distance"]):
+        out.pop("distance")
+    return out
+
+
+def _solution_report(job: _Job, stage: Stage) -> dict:
+    s = stage.colloc
+    d = s.disc
+    terms = s.terms(stage.sol.w, job.p)
+    return {"formulation": job.problem.settings.formulation, "scheme": d.scheme, "nodes": d.nodes,
+            "substeps": d.substeps, "mesh": list(d.mesh) if d.mesh is not None else None,
+            "length_term": terms["length"], "effort": terms["effort"], "smoothness": terms["smoothness"],
+            "hessian": job.solver(d, stage.stats["start"]).settings.hessian,
+            "tol": job.solver(d, stage.stats["start"]).settings.tol}
+
+
+def _stored(job: _Job, stage: Stage) -> StoredSolution:
+    return StoredSolution(stage.sol.w, stage.sol.lam_g, stage.sol.lam_x, problem_key(job.problem, stage.colloc),
+                          job.params, {"converged": stage.converged(), "status": stage.stats["status"]})
+
+
+def _refinement_report(tol, uniform: Stage, mesh, errors, refined: Stage) -> dict:
     """What the one-pass refinement did (summary.json solver.refinement, docs/service.md)."""
+    steps = uniform.colloc.disc.steps
     report = {"tol": tol, "control_intervals_split": sum(a != b for a, b in zip(mesh, steps)),
               "collocation_intervals": sum(mesh), "status": refined.stats["status"],
               "iterations": refined.stats["iterations"], "solve_time_s": refined.stats["solve_time_s"],
-              "adopted": _converged(refined),
+              "adopted": refined.converged(),
               "uniform": {"status": uniform.stats["status"], "start": uniform.stats["start"],
                           "iterations": uniform.stats["iterations"], "solve_time_s": uniform.stats["solve_time_s"],
                           "local_error_max": float(np.nanmax(errors)) if np.isfinite(errors).any() else None}}
     if not report["adopted"]:  # the uniform optimum stays the result
-        report["message"] = "the refined problem did not converge: the uniform-mesh optimum is returned"
+        report["message"] = "the refined problem did not converge: the earlier mesh's optimum is returned"
     return report
-
-
-def _earlier_mesh(settings: OcpSettings, earlier: Result) -> OcpSettings:
-    """A refined earlier result of this grid restarts on its own state mesh (so IPOPT
-    resumes at its optimum instead of re-solving from an interpolation and refining
-    again); any other earlier mesh is ignored (the problem's own mesh is used)."""
-    mesh = (earlier.settings or {}).get("mesh")
-    if not mesh:
-        return settings
-    try:
-        return replace(settings, mesh=tuple(mesh))
-    except (TypeError, ValueError):  # another node count, or not a mesh at all
-        return settings
-
-
-def _converged(sol: OcpSolution) -> bool:
-    return bool(sol.stats["success"]) or sol.stats["status"] == "Solved_To_Acceptable_Level"
 
 
 @functools.lru_cache(maxsize=8)
@@ -195,46 +435,47 @@ def _simulator(a: Anthropometry, hill_key) -> Simulator:
     return Simulator(_model(a), get_hill(hill_key))
 
 
-def _state_matrix(r: Result) -> np.ndarray:
-    return np.hstack([r.q, r.v, r.muscle_states])
+def make_result(model, hill, request: JumpRequest, stage: Stage, stats: dict, iterations) -> Result:
+    """Evaluate forces, torques and frames along a solved stage and fill a Result."""
+    import casadi as ca
 
-
-def make_result(model, hill, request: JumpRequest, settings: OcpSettings, sol: OcpSolution,
-                iterations) -> Result:
-    """Evaluate forces, torques and frames along an OCP solution and fill a Result."""
     wind = np.array([request.wind.u, request.wind.w])
     F = flight.dynamics(model)
-    N = len(sol.t)
-    U = sol.U  # at the nodes (piecewise linear in between)
-    out = F.map(N)(sol.X.T, U.T, ca.repmat(ca.DM(wind), 1, N))
+    X = stage.physical()
+    U = stage.traj["U_states"]
+    N = len(X)
+    out = F.map(N)(X.T, U.T, ca.repmat(ca.DM(wind), 1, N))
     tau = np.asarray(out[1]).T
     F_all = np.asarray(out[2])  # 3 x 5N: the per-body forces of each node side by side
     Fb = np.stack([F_all[:, 5 * k:5 * k + 5].T for k in range(N)])
     lift, drag = np.asarray(out[4]).ravel(), np.asarray(out[5]).ravel()
-    frames = np.stack([model.frames_numeric(x[:7], x[7:14])[0] for x in sol.X])
+    frames = np.stack([model.frames_numeric(x[:7], x[7:14])[0] for x in X])
     ankle = frames[-1][:, model.frame_index(flight.MEASURE_FRAME)]
-    _, V = model.frames_numeric(sol.X[-1, :7], sol.X[-1, 7:14])
+    _, V = model.frames_numeric(X[-1, :7], X[-1, 7:14])
     v_ankle = V[:, model.frame_index(flight.MEASURE_FRAME)]
     lm = landing_metrics((ankle[0], ankle[2]), (v_ankle[0], v_ankle[2]), hill)
     a = request.jumper
+    d = stage.colloc.disc
+    w = _weights(request.settings)
+    T = stage.traj["T"]
     return Result(
-        t=T0 + sol.t, q=sol.X[:, :7], v=sol.X[:, 7:14], muscle_states=sol.X[:, 14:],
+        t=T0 + stage.times(), q=X[:, :7], v=X[:, 7:14], muscle_states=X[:, 14:],
         excitations=U, joint_torques=tau, aero_forces=Fb, lift=lift, drag=drag, frames=frames,
-        jump_length=lm["jump_length"], flight_time=T0 + sol.T, landing_speed=lm["landing_speed"],
+        jump_length=lm["jump_length"], flight_time=T0 + T, landing_speed=lm["landing_speed"],
         landing_angle_deg=lm["landing_angle_deg"], landing_point=lm["landing_point"],
         hill=hill.data.name, jumper={"mass": a.mass, "height": a.height, "ski_length": a.ski_length},
         wind={"u": float(wind[0]), "w": float(wind[1])},
-        settings={"nodes": settings.nodes, "scheme": settings.scheme, "substeps": settings.substeps,
-                  "mesh": list(settings.mesh) if settings.mesh is not None else None,
-                  "formulation": settings.formulation,
-                  "weights": {"length": settings.w_length, "effort": settings.w_effort,
-                              "smooth": settings.w_smooth},
-                  "tol": settings.tol, "initial": dict(request.settings.initial)},
-        solver=sol.stats, iterations=iterations, where=lm["where"])
+        settings={"nodes": d.nodes, "scheme": d.scheme, "substeps": d.substeps,
+                  "mesh": list(d.mesh) if d.mesh is not None else None,
+                  "formulation": stage.colloc.problem.settings.formulation,
+                  "weights": {"length": w.length, "effort": w.effort, "smooth": w.smooth},
+                  "tol": stats.get("tol"), "initial": dict(request.settings.initial)},
+        solver=stats, iterations=iterations, where=lm["where"])
 
 
 def write_outputs(result: Result, out_dir: Path, model=None, hill=None) -> dict:
-    """summary.json, timeseries.csv, jump.png, controls.png and recording.rrd in out_dir."""
+    """summary.json, timeseries.csv, solution.npz, jump.png, controls.png and
+    recording.rrd in out_dir."""
     from .figures import plot_controls, plot_jump
     from .recording import write_recording
 
@@ -267,15 +508,17 @@ def load_warm_start(folder, name: str) -> Result:
                          f"{TIMESERIES_FILE} of an earlier optimise): {type(e).__name__}: {e}") from None
 
 
-def run_job(request: JumpRequest, out_dir: Path, progress=None, should_stop=None, warm_start=None) -> dict:
+def run_job(request: JumpRequest, out_dir: Path, progress=None, should_stop=None, warm_start=None,
+            store=None) -> dict:
     """Service/CLI entry point: optimise, write all files, return the summary dict.
     `warm_start` is the folder of the stored result that `request.warm_start` names (the
-    service resolves the job id in its store)."""
+    service resolves the job id in its store); `store` the folders of stored results to
+    start from the nearest of."""
     if request.warm_start is not None and warm_start is None:
         raise ValueError(f"warm_start: job {request.warm_start} names a stored result; "
                          "pass its folder as warm_start (the service does)")
     warm = load_warm_start(warm_start, "warm_start") if warm_start is not None else None
-    result = optimise(request, progress, should_stop, warm_start=warm, print_level=0)
+    result = optimise(request, progress, should_stop, warm_start=warm, print_level=0, store=store)
     model, hill = _model(request.jumper), get_hill(request.hill)
     files = write_outputs(result, Path(out_dir), model, hill)
     summary = result.summary()
@@ -291,4 +534,5 @@ def default_request(**kw) -> JumpRequest:
                        wind=kw.pop("wind", Wind()), settings=kw.pop("settings", Settings()), **kw)
 
 
-__all__ = ["optimise", "run_job", "load_warm_start", "write_outputs", "make_result", "default_request"]
+__all__ = ["optimise", "run_job", "load_warm_start", "write_outputs", "make_result", "default_request",
+           "request_params", "SOLUTION_FILE"]

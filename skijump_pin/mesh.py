@@ -23,7 +23,7 @@ def refined_mesh(steps: Sequence[int], errors, tol: float, max_steps: int) -> Op
     """The mesh with every control interval whose largest local error exceeds tol split in
     two (its collocation intervals doubled, at most max_steps), or None when none does.
 
-    steps: collocation intervals per control interval (OcpSettings.steps); errors: one
+    steps: collocation intervals per control interval (transcription.Discretisation.steps); errors: one
     per collocation interval, in order (len sum(steps)).  NaN (CVODES gave up on the
     interval) counts as above the tolerance: nothing says the interval is resolved."""
     steps = tuple(int(m) for m in steps)

@@ -13,9 +13,20 @@ S is constant, so v_full = S v, a_full = S a, and the reduced equations of motio
 full ones projected with S (Jourdain's principle with the V constraint):
     M(q) = S^T M_full(S q) S,   h(q, v) = S^T h_full(S q, S v).
 Generalised forces map back with T = pinv(S^T) (tau_full = T tau, S^T T = I).
+
+Body parameters.  The generated functions take the jumper's body parameters theta
+(masses, centres of mass and inertias of the bodies, joint and frame offsets) as an
+input: every entry of the URDF that is not zero is a symbol (`body_parameters`).  So one
+generation serves every jumper of the same kinematic structure (the cache is keyed by
+the structure, not the numbers), an NLP built once serves any mass, height or ski
+length (theta is one of its parameters), and derivatives with respect to the body
+parameters come for free (sensitivities, identification).  `JumperModel.M(q)` etc. are
+bound to this jumper's theta; `JumperModel.at(theta)` gives the same functions at another
+(numeric or symbolic) theta.
 """
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import shutil
@@ -36,7 +47,7 @@ COORDINATES = ("base_x", "base_z", "torso_pitch", "shoulder", "hip", "body_ski",
 CONTROLLED = COORDINATES[3:]  # NDI-controlled relative joints (DESIGN.md conventions)
 V_JOINTS = ("ski_left_v", "ski_right_v")
 # Bump when the generated functions change meaning, so stale caches are not reused.
-CODEGEN_FORMAT = "3"
+CODEGEN_FORMAT = "4"
 _FULL_FUNCTIONS = ("M", "h", "rnea", "aba", "frames", "jacobians", "com")
 
 
@@ -62,13 +73,69 @@ def cache_dir() -> Path:
     return Path(os.environ.get("SKIJUMP_PIN_CACHE", Path.home() / ".cache" / "skijump_pin"))
 
 
-def generate_functions(urdf_text: str, frames=FRAMES) -> Path:
-    """Run the generator for this URDF (or reuse the cache); returns the folder of .casadi files."""
-    exe = codegen_executable()
+INERTIA_FIELDS = ("m", "cx", "cy", "cz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
+AXES = ("x", "y", "z")
+
+
+def _inertia_values(I) -> list:
+    """(mass, lever 3, rotational inertia in Pinocchio's Symmetric3 order xx xy yy xz yz zz)."""
+    J = I.inertia
+    return [I.mass, *I.lever, J[0, 0], J[0, 1], J[1, 1], J[0, 2], J[1, 2], J[2, 2]]
+
+
+def body_parameters(pm: pin.Model, frames=FRAMES) -> tuple:
+    """(spec lines for skijump_codegen, names, values) of the body parameters theta: every
+    nonzero body inertia entry of each joint, every nonzero joint placement translation,
+    and every nonzero placement translation of the frames the functions report."""
+    spec, names, values = [], [], []
+    for j in range(1, pm.njoints):
+        for f, val in zip(INERTIA_FIELDS, _inertia_values(pm.inertias[j])):
+            if val != 0.0:
+                spec.append(f"inertia {j} {f}"), names.append(f"{pm.names[j]}.{f}"), values.append(val)
+        for a, val in zip(AXES, pm.jointPlacements[j].translation):
+            if val != 0.0:
+                spec.append(f"joint {j} {a}"), names.append(f"{pm.names[j]}.offset_{a}"), values.append(val)
+    for name in frames:
+        fid = pm.getFrameId(name)
+        for a, val in zip(AXES, pm.frames[fid].placement.translation):
+            if val != 0.0:
+                spec.append(f"frame {fid} {a}"), names.append(f"{name}.offset_{a}"), values.append(val)
+    return spec, tuple(names), np.array(values, float)
+
+
+def structure(pm: pin.Model, spec) -> str:
+    """What the generated functions depend on besides theta: the joints (kind, parent,
+    placement rotation), the frames (parent, rotation) and which entries are symbols."""
+    rows = [f"{pm.names[j]} {pm.joints[j].shortname()} {pm.parents[j]} {np.round(pm.jointPlacements[j].rotation, 12).tolist()}"
+            for j in range(1, pm.njoints)]
+    rows += [f"{f.name} {f.parentJoint} {int(f.type)} {np.round(f.placement.rotation, 12).tolist()}" for f in pm.frames]
+    return "\n".join(rows + list(spec))
+
+
+def structure_key(urdf_text: str, frames=FRAMES) -> str:
+    """Hex digest of the model's structure (not its numbers) and the functions' format:
+    equal keys, equal generated functions (problems and stored optima match by it)."""
+    pm = pin.buildModelFromXML(urdf_text)
+    spec, _, _ = body_parameters(pm, frames)
     key = hashlib.sha256()
-    for part in (CODEGEN_FORMAT, urdf_text, "\0".join(frames), exe.read_bytes()):
-        key.update(part.encode() if isinstance(part, str) else part)
-    target = cache_dir() / key.hexdigest()[:24]
+    for part in (CODEGEN_FORMAT, structure(pm, spec), "\0".join(frames)):
+        key.update(part.encode())
+    return key.hexdigest()[:24]
+
+
+def _cache_entry(urdf_text: str, frames) -> Path:
+    """The cache folder of a structure's functions, for this build of the generator."""
+    key = hashlib.sha256((structure_key(urdf_text, frames)).encode() + codegen_executable().read_bytes())
+    return cache_dir() / key.hexdigest()[:24]
+
+
+def generate_functions(urdf_text: str, frames=FRAMES) -> Path:
+    """Run the generator for this URDF's structure (or reuse the cache); returns the folder
+    of .casadi files (functions of theta: body_parameters)."""
+    exe = codegen_executable()
+    pm = pin.buildModelFromXML(urdf_text)
+    spec, _, _ = body_parameters(pm, frames)
+    target = _cache_entry(urdf_text, frames)
     if all((target / f"{n}.casadi").is_file() for n in _FULL_FUNCTIONS):
         return target
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -76,7 +143,8 @@ def generate_functions(urdf_text: str, frames=FRAMES) -> Path:
     tmp = Path(tempfile.mkdtemp(dir=target.parent, prefix=".gen-"))
     try:
         (tmp / "model.urdf").write_text(urdf_text)
-        run = subprocess.run([str(exe), str(tmp / "model.urdf"), str(tmp), *frames],
+        (tmp / "theta.spec").write_text("\n".join(spec) + "\n")
+        run = subprocess.run([str(exe), str(tmp / "model.urdf"), str(tmp), str(tmp / "theta.spec"), *frames],
                              capture_output=True, text=True)
         if run.returncode != 0:
             raise CodegenError(f"skijump_codegen failed ({run.returncode}): {run.stderr.strip()}")
@@ -90,15 +158,65 @@ def generate_functions(urdf_text: str, frames=FRAMES) -> Path:
     return target
 
 
+def _reduced_functions(full: dict, S: np.ndarray, T: np.ndarray, nf: int, theta) -> dict:
+    """The symmetric jumper's functions in reduced coordinates (module docstring) at the
+    body parameters theta (a number vector or a symbol)."""
+    n = len(COORDINATES)
+    q, v, a, tau = (ca.SX.sym(s, n) for s in ("q", "v", "a", "tau"))
+    Sd, Td = ca.DM(S), ca.DM(T)
+    qf, vf, af = Sd @ q, Sd @ v, Sd @ a
+    th = ca.SX(theta) if isinstance(theta, (ca.SX, ca.DM)) else ca.DM(np.asarray(theta, float))
+    ins = [] if isinstance(theta, np.ndarray) else [th]
+    extra = [] if isinstance(theta, np.ndarray) else ["theta"]
+
+    def fn(name, args, names, outs, onames):
+        return ca.Function(name, args + ins, outs, names + extra, onames)
+
+    P, V = full["frames"](qf, vf, th)
+    J = full["jacobians"](qf, th)
+    nvf = S.shape[0]
+    Jr = ca.horzcat(*[J[:, k * nvf:(k + 1) * nvf] @ Sd for k in range(nf)])
+    c, vc = full["com"](qf, vf, th)
+    return {
+        "M": fn("M", [q], ["q"], [Sd.T @ full["M"](qf, th) @ Sd], ["M"]),
+        "h": fn("h", [q, v], ["q", "v"], [Sd.T @ full["h"](qf, vf, th)], ["h"]),
+        "rnea": fn("rnea", [q, v, a], ["q", "v", "a"], [Sd.T @ full["rnea"](qf, vf, af, th)], ["tau"]),
+        # By the mirror symmetry of the skis, symmetric torques give symmetric full
+        # accelerations, so pinv(S) recovers the reduced ones exactly.
+        "aba": fn("aba", [q, v, tau], ["q", "v", "tau"],
+                  [ca.DM(np.linalg.pinv(S)) @ full["aba"](qf, vf, Td @ tau, th)], ["a"]),
+        "frames": fn("frames", [q, v], ["q", "v"], [P, V], ["p", "v_frame"]),
+        "jacobians": fn("jacobians", [q], ["q"], [Jr], ["J"]),
+        "com": fn("com", [q, v], ["q", "v"], [c, vc], ["com", "vcom"]),
+    }
+
+
+class ModelAt:
+    """The jumper's functions at other body parameters: M(q), h(q, v), ... as callables
+    that give CasADi expressions, with theta a symbol or numbers (JumperModel.at)."""
+
+    def __init__(self, model: "JumperModel", theta):
+        self._fns, self._theta = model.parametric, theta
+        self.frame_names, self.nq = model.frame_names, model.nq
+        self.frame_index = model.frame_index
+
+    def __getattr__(self, name):
+        f = self._fns.get(name)
+        if f is None:
+            raise AttributeError(name)
+        return lambda *args: f(*args, self._theta)
+
+
 @dataclass
 class JumperModel:
     """Pinocchio model of the symmetric jumper with symbolic and numeric dynamics.
 
-    CasADi functions (reduced coordinates, SX, `ca.Function`):
+    CasADi functions (reduced coordinates, SX, `ca.Function`), at this jumper's theta:
       M(q), h(q, v), rnea(q, v, a) -> tau, aba(q, v, tau) -> a,
       frames(q, v) -> (p 3 x nf, v_frame 3 x nf), jacobians(q) -> 6 x (7 nf),
-      com(q, v) -> (com, vcom).
-    `frame_names` orders the frame columns.  `full` holds the loaded full-model functions.
+      com(q, v) -> (com, vcom);
+    `parametric` holds the same with theta as a last input, `at(theta)` binds another
+    theta.  `frame_names` orders the frame columns; `full` holds the generated functions.
     """
 
     urdf_text: str
@@ -108,6 +226,10 @@ class JumperModel:
     S: np.ndarray  # q_full = S q
     T: np.ndarray  # tau_full = T tau
     full: dict = field(repr=False)
+    theta: np.ndarray = field(default=None, repr=False)  # body parameters (body_parameters)
+    theta_names: tuple = field(default=(), repr=False)
+    structure_key: str = ""  # model.structure_key: equal for every jumper of this structure
+    parametric: dict = field(init=False, repr=False)
     M: ca.Function = field(init=False, repr=False)
     h: ca.Function = field(init=False, repr=False)
     rnea: ca.Function = field(init=False, repr=False)
@@ -120,26 +242,19 @@ class JumperModel:
     controlled = CONTROLLED
 
     def __post_init__(self):
-        n = len(COORDINATES)
-        q, v, a, tau = (ca.SX.sym(s, n) for s in ("q", "v", "a", "tau"))
-        S, T = ca.DM(self.S), ca.DM(self.T)
-        qf, vf, af = S @ q, S @ v, S @ a
-        f = self.full
-        self.M = ca.Function("M", [q], [S.T @ f["M"](qf) @ S], ["q"], ["M"])
-        self.h = ca.Function("h", [q, v], [S.T @ f["h"](qf, vf)], ["q", "v"], ["h"])
-        self.rnea = ca.Function("rnea", [q, v, a], [S.T @ f["rnea"](qf, vf, af)], ["q", "v", "a"], ["tau"])
-        # By the mirror symmetry of the skis, symmetric torques give symmetric full
-        # accelerations, so pinv(S) recovers the reduced ones exactly.
-        self.aba = ca.Function("aba", [q, v, tau], [ca.DM(np.linalg.pinv(self.S)) @ f["aba"](qf, vf, T @ tau)],
-                               ["q", "v", "tau"], ["a"])
-        P, V = f["frames"](qf, vf)
-        self.frames = ca.Function("frames", [q, v], [P, V], ["q", "v"], ["p", "v_frame"])
-        J = f["jacobians"](qf)
-        nvf = self.S.shape[0]
-        Jr = ca.horzcat(*[J[:, k * nvf:(k + 1) * nvf] @ S for k in range(len(self.frame_names))])
-        self.jacobians = ca.Function("jacobians", [q], [Jr], ["q"], ["J"])
-        c, vc = f["com"](qf, vf)
-        self.com = ca.Function("com", [q, v], [c, vc], ["q", "v"], ["com", "vcom"])
+        nf = len(self.frame_names)
+        th = ca.SX.sym("theta", len(self.theta))
+        self.parametric = _reduced_functions(self.full, self.S, self.T, nf, th)
+        for name, f in _reduced_functions(self.full, self.S, self.T, nf, self.theta).items():
+            setattr(self, name, f)
+
+    def at(self, theta) -> ModelAt:
+        """This model's functions at the body parameters theta (symbolic or numeric)."""
+        return ModelAt(self, theta)
+
+    @property
+    def n_theta(self) -> int:
+        return len(self.theta)
 
     # ---- numeric (Pinocchio, pin) -------------------------------------------------
     @property
@@ -223,8 +338,21 @@ def load_model(urdf: str | Path | None = None, anthropometry: Anthropometry | No
         raise ValueError("the URDF must use revolute/prismatic joints only (nq == nv)")
     S, T = _symmetry_maps(pm)
     folder = generate_functions(text)
-    full = {n: ca.Function.load(str(folder / f"{n}.casadi")) for n in _FULL_FUNCTIONS}
-    return JumperModel(text, pm, anthropometry, tuple(FRAMES), S, T, full)
+    try:
+        full = _load_functions(folder)
+    except RuntimeError:  # a damaged cache entry: never used, generated again
+        _load_functions.cache_clear()
+        shutil.rmtree(folder, ignore_errors=True)
+        folder = generate_functions(text)
+        full = _load_functions(folder)
+    _, names, theta = body_parameters(pm, FRAMES)
+    return JumperModel(text, pm, anthropometry, tuple(FRAMES), S, T, full, theta, names, structure_key(text))
+
+
+@functools.lru_cache(maxsize=4)
+def _load_functions(folder: Path) -> dict:
+    """The generated functions of one structure, loaded once per process."""
+    return {n: ca.Function.load(str(folder / f"{n}.casadi")) for n in _FULL_FUNCTIONS}
 
 
 __all__ = ["JumperModel", "load_model", "COORDINATES", "CONTROLLED", "total_mass", "CodegenError"]

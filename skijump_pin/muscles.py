@@ -337,6 +337,41 @@ def muscle_rhs(l_CE, l_MTU, l_MTU_dot, q, mp: MuscleParams):
     return f["l_CE_dot"], f["F_MTU"]
 
 
+def equilibrium_residual(l_CE, l_CE_dot, l_MTU, l_MTU_dot, q, mp: MuscleParams):
+    """The force equilibrium F_SEE + F_SDE = F_CE + F_PEE as a residual in l_CE_dot, in
+    units of F_max: the implicit contraction dynamics (De Groote et al. 2016, Ann Biomed
+    Eng 44:2922, use the same idea), with the fibre velocity a variable of its own.
+
+    Multiplied by (1 - l_CE_dot/(B_rel l_opt)) the hyperbolic force-velocity relation has
+    no pole, and the equilibrium becomes the quadratic C2 v^2 + C1 v + C0 = 0 of
+    `contraction_velocity` (Haeufle 2014); divided by B_rel l_opt it is continuous where
+    the concentric (v <= 0) and eccentric constants meet, at v = 0, so the branch is a
+    plain switch on the sign of v: no explicit root and no blend.  Zero exactly where
+    `contraction_velocity`'s unblended root lies."""
+    F_isom, A, B, A_e, B_e = _hill_constants(l_CE, q, mp)
+    qF = q * F_isom
+    F_PEE = pee_force(l_CE, mp)
+    F_SEE = see_force(l_MTU - l_CE, mp)
+    v = l_CE_dot
+
+    def branch(A_, B_):
+        b = B_ * mp.l_opt
+        C2, C1, C0 = _quadratic_coeffs(qF, A_, b, F_PEE, F_SEE, l_MTU_dot, mp)
+        return (C2 * v * v + C1 * v + C0) / (b * mp.F_max)
+
+    return _where(v <= 0, branch(A, B), branch(A_e, B_e))
+
+
+def transmitted_force(l_CE, l_CE_dot, l_MTU, l_MTU_dot, q, mp: MuscleParams):
+    """F_MTU = smooth_max(F_SEE + F_SDE, 0) [N] at a given fibre velocity (muscle_forces
+    with l_CE_dot given instead of solved for)."""
+    F_CE = force_velocity(l_CE, l_CE_dot, q, mp)
+    F_PEE = pee_force(l_CE, mp)
+    F_SEE = see_force(l_MTU - l_CE, mp)
+    F_SDE = sde_force(l_CE_dot, l_MTU_dot, F_CE, F_PEE, mp)
+    return smooth_max0(F_SEE + F_SDE, EPS_FORCE_REL * mp.F_max)
+
+
 # ----------------------------------------------------------------------------------------
 # activation dynamics
 # ----------------------------------------------------------------------------------------
@@ -440,6 +475,36 @@ def _joint_eval(jp: JointReference, state, u):
     ad_ag = activation_rhs(a_ag, u_ag, jp.tau_act, jp.tau_deact, jp.a_min)
     ad_ant = activation_rhs(a_ant, u_ant, jp.tau_act, jp.tau_deact, jp.a_min)
     return [rd, rdd, ad_ag, ad_ant, v_ag, v_ant], rdd, torque, F_ag, F_ant
+
+
+def _implicit_joint_eval(jp: JointReference, state, u, v_ag, v_ant):
+    """_joint_eval with the fibre velocities given: (state_dot, r_ddot, [residual_ag,
+    residual_ant]) where the residuals (equilibrium_residual) define the velocities."""
+    r, rd, a_ag, a_ant, l_ag, l_ant = (state[i] for i in range(6))
+    lm_ag, lm_ant, ldm_ag, ldm_ant = mtu_kinematics(jp, r, rd)
+    F_ag = transmitted_force(l_ag, v_ag, lm_ag, ldm_ag, a_ag, jp.agonist)
+    F_ant = transmitted_force(l_ant, v_ant, lm_ant, ldm_ant, a_ant, jp.antagonist)
+    torque = jp.r_ag * F_ag - jp.r_ant * F_ant - jp.damping * rd + limit_torque(jp, r)
+    rdd = torque / jp.I_ref
+    ad_ag = activation_rhs(a_ag, u[0], jp.tau_act, jp.tau_deact, jp.a_min)
+    ad_ant = activation_rhs(a_ant, u[1], jp.tau_act, jp.tau_deact, jp.a_min)
+    res = [equilibrium_residual(l_ag, v_ag, lm_ag, ldm_ag, a_ag, jp.agonist),
+           equilibrium_residual(l_ant, v_ant, lm_ant, ldm_ant, a_ant, jp.antagonist)]
+    return [rd, rdd, ad_ag, ad_ant, v_ag, v_ant], rdd, res
+
+
+def implicit_reference_rhs(joints: Sequence[JointReference], state, u, v_CE):
+    """reference_rhs with the fibre velocities v_CE (2 n: agonist, antagonist per joint)
+    as inputs: (state_dot (6 n), r (n), r_dot (n), r_ddot (n), residuals (2 n)), the
+    residuals of the force equilibria that the velocities must satisfy."""
+    sd_all, r, rd, rdd, res = [], [], [], [], []
+    for j, jp in enumerate(joints):
+        s = [state[6 * j + k] for k in range(6)]
+        sd, a, rs = _implicit_joint_eval(jp, s, [u[2 * j], u[2 * j + 1]], v_CE[2 * j], v_CE[2 * j + 1])
+        sd_all += sd
+        r.append(s[0]), rd.append(s[1]), rdd.append(a)
+        res += rs
+    return _stack(sd_all), _stack(r), _stack(rd), _stack(rdd), _stack(res)
 
 
 def joint_reference_rhs(jp: JointReference, state, u):

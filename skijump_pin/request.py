@@ -50,12 +50,16 @@ __all__ = [
     "MAX_PAYLOAD_BYTES", "SCHEMES", "NODES_RANGE", "INITIAL_RANGES", "request_hash",
 ]
 
+# The limits and defaults of everything a request sets live here, and the library
+# (collocation, transcription, problem) and the CLI import them: one door.
 MAX_PAYLOAD_BYTES = 64 * 1024
-SCHEMES = ("radau3", "radau5", "legendre3", "trapezoidal")
+SCHEMES = ("radau3", "radau5", "legendre3", "trapezoidal")  # collocation.py
 NODES_RANGE = (11, 301)
 DEFAULT_NODES = 101  # the paper: 101 linearly spaced points
-SUBSTEPS_RANGE = (1, 4)  # collocation intervals per control interval (= ocp.SUBSTEPS_MAX)
+SUBSTEPS_MAX = 4
+SUBSTEPS_RANGE = (1, SUBSTEPS_MAX)  # collocation intervals per control interval
 DEFAULT_SUBSTEPS = 1
+WEIGHT_MAX = 1e3
 # Local-error tolerance of the one-pass mesh refinement (mesh.py, jobs.optimise): control
 # intervals whose scaled local error exceeds it are split in two and the problem is solved
 # again from the uniform optimum; 0 turns it off.  1e-4 makes the default's open-loop
@@ -67,7 +71,6 @@ TIME_LIMIT_RANGE = (1.0, 600.0)  # s
 DEFAULT_TIME_LIMIT = 300.0
 MAX_ITER_RANGE = (1, 3000)
 DEFAULT_MAX_ITER = 1000
-WEIGHT_MAX = 1e3  # = ocp.OcpSettings bound
 from . import initial_state as _initial_state  # noqa: E402  (one source of the ranges)
 
 REQUEST_ID_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")

@@ -34,7 +34,7 @@ MUSCLE_STATE = ("r", "r_dot", "a_ag", "a_ant", "l_CE_ag", "l_CE_ant")
 MUSCLE_UNITS = ("deg", "deg_s", "", "", "m", "m")
 EXCITATIONS = tuple(f"{j}_{m}" for j in JOINTS for m in ("ag", "ant"))
 BODIES = ("torso", "arms", "legs", "ski_left", "ski_right")
-SUMMARY_FILE, TIMESERIES_FILE = "summary.json", "timeseries.csv"
+SUMMARY_FILE, TIMESERIES_FILE, SOLUTION_FILE = "summary.json", "timeseries.csv", "solution.npz"
 
 _PI = Decimal("3.14159265358979323846264338327950288419716939937511")
 with localcontext() as _c:  # 50-digit conversion factors degrees <-> radians
@@ -154,6 +154,7 @@ class Result:
     where: dict = field(default_factory=dict)
     frame_names: tuple = FRAMES
     replay: dict = field(default_factory=dict)  # open-loop replay check (simulate.replay_check)
+    solution: object = None  # solutions.StoredSolution: the NLP's primal-dual optimum (solution.npz)
 
     def __post_init__(self):
         self.t = np.asarray(self.t, float).reshape(-1)
@@ -219,7 +220,8 @@ class Result:
             "n_points": self.n,
             "t_range_s": [float(self.t[0]), float(self.t[-1])] if self.n else [],
             "frame_names": list(self.frame_names),
-            "files": {"summary": SUMMARY_FILE, "timeseries": TIMESERIES_FILE},
+            "files": {"summary": SUMMARY_FILE, "timeseries": TIMESERIES_FILE,
+                      **({"solution": SOLUTION_FILE} if self.solution is not None else {})},
         })
 
     def save(self, folder) -> dict:
@@ -230,6 +232,8 @@ class Result:
         doc["columns"] = [c[0] for c in _columns(self.frame_names)]
         paths = {"summary": folder / SUMMARY_FILE, "timeseries": folder / TIMESERIES_FILE}
         paths["summary"].write_text(json.dumps(doc, indent=2) + "\n")
+        if self.solution is not None:
+            paths["solution"] = self.solution.save(folder / SOLUTION_FILE)
         cols = _columns(self.frame_names)
         with paths["timeseries"].open("w", newline="") as fh:
             w = csv.writer(fh)
@@ -262,7 +266,21 @@ class Result:
                    landing_point=tuple(doc["landing_point_m"]), hill=doc["hill"], jumper=doc["jumper"],
                    wind=doc["wind"], settings=doc["settings"], solver=doc["solver"],
                    iterations=doc.get("iterations", []), where=doc["vs_hill_m"], frame_names=frame_names,
-                   replay=doc.get("replay") or {})
+                   replay=doc.get("replay") or {}, solution=_solution(folder))
+
+
+def _solution(folder: Path):
+    """The stored primal-dual solution of a result folder, or None (absent or unreadable:
+    a warm start then uses the states of timeseries.csv)."""
+    from .solutions import StoredSolution
+
+    path = folder / SOLUTION_FILE
+    if not path.is_file():
+        return None
+    try:
+        return StoredSolution.load(path)
+    except ValueError:
+        return None
 
 
 def summary_table(result: Result) -> str:
@@ -297,6 +315,21 @@ def summary_table(result: Result) -> str:
         rows.append(("mesh refinement", f"{ref['control_intervals_split']} control intervals with local error > "
                                         f"{ref['tol']:.0e} split: {ref['iterations']} iterations, {ref['status']}"
                                         + (" (adopted)" if ref.get("adopted") else " (not adopted: uniform mesh kept)")))
+    sf = (s or {}).get("started_from")
+    if sf:
+        kind = sf.get("kind")
+        if kind == "cold":
+            text = "simulation with the initial posture held" + (" (a stored start failed)" if sf.get("fallback") else "")
+        else:
+            text = {"nominal": "the shipped default optimum", "nearest": "the nearest stored optimum",
+                    "given": "the given earlier result"}.get(kind, kind)
+            if sf.get("from") and kind != "nominal":
+                text += f" {sf['from']}"
+            if sf.get("distance") is not None:
+                text += f", distance {sf['distance']:.2f}"
+            if sf.get("interpolated"):
+                text += ", interpolated onto this grid"
+        rows.append(("started from", text))
     if s:
         status = s.get("status", "?")
         ok = s.get("success")

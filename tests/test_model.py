@@ -173,3 +173,28 @@ def test_coordinates_follow_conventions(model):
     assert l[1] > 0.1 and r[1] == pytest.approx(-l[1]) and l[0] == pytest.approx(r[0])
     assert np.degrees(np.arctan2(l[1] - 0.1, l[0] - P0[0, idx("ankle")])) == pytest.approx(
         np.degrees(0.25), abs=1e-9)
+
+
+def test_generated_functions_are_cached_by_structure_and_rebuilt_when_damaged(tmp_path, monkeypatch):
+    # Issue 16: the generated functions take the body parameters as an input, so every
+    # jumper of the same structure shares one cache entry; another structure gets its
+    # own; a damaged entry is detected and generated again, never used.
+    from skijump_pin import model as mm
+    from skijump_pin.urdf_generator import generate_urdf
+
+    monkeypatch.setenv("SKIJUMP_PIN_CACHE", str(tmp_path))
+    mm._load_functions.cache_clear()
+    a = load_model(anthropometry=Anthropometry(70.0, 1.84))
+    b = load_model(anthropometry=Anthropometry(64.0, 1.76, 2.5))
+    assert a.structure_key == b.structure_key and len(list(tmp_path.iterdir())) == 1
+    q = np.linspace(-0.3, 0.4, 7)
+    assert np.allclose(np.array(b.M(q)), b.M_numeric(q), atol=1e-12)  # b's numbers, a's functions
+    text = generate_urdf(Anthropometry()).replace('<axis xyz="0 0 1"/>', '<axis xyz="1 0 0"/>', 1)
+    assert mm.structure_key(text) != a.structure_key  # another joint axis: another structure
+    folder = mm._cache_entry(a.urdf_text, a.frame_names)
+    (folder / "M.casadi").write_bytes(b"damaged")
+    mm._load_functions.cache_clear()
+    c = load_model(anthropometry=Anthropometry(70.0, 1.84))
+    assert np.allclose(np.array(c.M(q)), c.M_numeric(q), atol=1e-12)
+    assert (folder / "M.casadi").read_bytes() != b"damaged"
+    mm._load_functions.cache_clear()

@@ -1,4 +1,4 @@
-"""Issue 4: the trajectory optimisation, its results and files."""
+"""Issues 4 and 16: the trajectory optimisation, its results and files."""
 import json
 import math
 import subprocess
@@ -14,8 +14,10 @@ from skijump_pin.collocation import SCHEMES, scheme
 from skijump_pin.hill import get_hill
 from skijump_pin.jobs import _model, default_request, optimise, write_outputs
 from skijump_pin.mesh import refined_mesh
-from skijump_pin.ocp import FlightOCP, OcpSettings, control_interpolation, state_fractions
+from skijump_pin.problem import FlightProblem, ProblemSettings, Weights
 from skijump_pin.request import RequestError, Settings, Wind, parse_request
+from skijump_pin.solver import SolverSettings
+from skijump_pin.transcription import Collocation, Discretisation, control_interpolation, state_fractions
 from skijump_pin.results import Result, summary_table
 from skijump_pin.simulate import T0, Simulator
 
@@ -58,13 +60,13 @@ def test_control_interpolation_is_piecewise_linear():
 
 def test_a_graded_mesh_is_validated_and_solves():
     with pytest.raises(ValueError, match="mesh must be a tuple of 10 integers in 1..4"):
-        OcpSettings(nodes=11, mesh=(2,) * 9)
+        Discretisation(nodes=11, mesh=(2,) * 9)
     with pytest.raises(ValueError, match="mesh must be a tuple"):
-        OcpSettings(nodes=11, mesh=(5,) + (1,) * 9)
+        Discretisation(nodes=11, mesh=(5,) + (1,) * 9)
     # The take-off intervals split (as mesh.py does): the state nodes are where the mesh
     # says, the controls stay linear on the 11 nodes, and the result reports its local error.
     steps = (3, 2) + (1,) * 8
-    r = optimise(default_request(settings=Settings(nodes=11)), print_level=0, mesh=steps)
+    r = optimise(default_request(settings=Settings(nodes=11)), print_level=0, discretisation={"mesh": steps})
     assert r.solver["status"] in OK and r.solver["mesh"] == list(steps) and r.settings["mesh"] == list(steps)
     T = r.flight_time - T0
     assert np.allclose(r.t - T0, T * state_fractions(steps))
@@ -73,29 +75,40 @@ def test_a_graded_mesh_is_validated_and_solves():
     assert np.isfinite(r.replay["local_error_max"])
 
 
-@pytest.mark.parametrize("kw", [
-    dict(), dict(scheme="trapezoidal", substeps=2), dict(scheme="legendre3", substeps=3),
-    dict(formulation="torque"), dict(mesh=(2, 1, 3, 1, 4, 1, 1, 2, 1, 1)),
+@pytest.mark.parametrize("form, kw", [
+    ("reduced", dict()), ("reduced", dict(scheme="trapezoidal", substeps=2)),
+    ("reduced", dict(scheme="legendre3", substeps=3)), ("closed_loop", dict()), ("implicit", dict()),
+    ("implicit_body", dict()), ("reduced", dict(carry_end_point=True)),
+    ("torque", dict()), ("reduced", dict(mesh=(2, 1, 3, 1, 4, 1, 1, 2, 1, 1))),
 ])
-def test_block_jacobian_is_casadis_jacobian_of_the_whole_nlp(model, kw):
-    # jacobian.py assembles the constraint Jacobian from one collocation interval's; it
-    # must be the matrix CasADi derives from the whole NLP: same sparsity, same entries
-    # (on uniform meshes the same arithmetic, bit for bit; graded meshes compute the
-    # interval lengths differently, so to rounding).
-    o = FlightOCP(model, get_hill("okurayama"), OcpSettings(nodes=11, print_level=0, **kw))
+def test_block_derivatives_are_casadis_derivatives_of_the_whole_nlp(model, form, kw):
+    # nlp_blocks.py assembles the gradient, the constraint Jacobian and the Lagrangian's
+    # Hessian from one instance of each block; they must be the derivatives CasADi takes
+    # of the whole NLP: the same sparsity (the Hessian's upper triangle) and values.
+    c = Collocation(FlightProblem(model, get_hill("okurayama"), ProblemSettings(form)), Discretisation(nodes=11, **kw))
     rng = np.random.default_rng(3)
-    w = rng.uniform(np.maximum(o.lbw, -2), np.minimum(o.ubw, 2))
-    p = np.concatenate([rng.uniform(-0.5, 0.5, o.nx), [2.0, -1.0]])  # with wind
-    g, J = o._jac_g(w, p)
-    ref = ca.Function("ref", [o.nlp["x"], o.nlp["p"]], [o.nlp["g"], ca.jacobian(o.nlp["g"], o.nlp["x"])])
-    g0, J0 = ref(w, p)
-    assert J.sparsity() == J0.sparsity()
-    assert np.array_equal(np.array(g), np.array(g0))
-    a, b = np.array(J.nonzeros()), np.array(J0.nonzeros())
-    if kw.get("mesh") is None:
-        assert np.array_equal(a, b)
-    else:
-        assert np.allclose(a, b, rtol=1e-13, atol=1e-13 * np.abs(b).max())
+    w = rng.uniform(np.maximum(c.lbw, -2), np.minimum(c.ubw, 2))
+    x0 = np.concatenate([rng.uniform(-0.5, 0.5, 14), np.full(24, 0.05)])
+    p = c.problem.parameters(x0, c.problem.env((2.0, -1.0)), Weights(1.0, 0.7, 0.3))  # with wind
+    lam = rng.normal(size=c.ng)
+    nlp, b = c.nlp, c.blocks
+    f, g = nlp["f"], nlp["g"]
+    L = 0.8 * f + ca.dot(ca.MX(ca.DM(lam)), g)
+    ref = ca.Function("ref", [nlp["x"], nlp["p"]], [f, ca.gradient(f, nlp["x"]), g, ca.jacobian(g, nlp["x"]),
+                                                    ca.triu(ca.hessian(L, nlp["x"])[0])])
+    f0, gf0, g0, J0, H0 = ref(w, p)
+    f1, gf1 = b.grad_f()(w, p)
+    g1, J1 = b.jac_g()(w, p)
+    H1 = b.hess_lag()(w, p, 0.8, lam)
+    assert float(f1) == pytest.approx(float(f0), rel=1e-13)
+    assert np.allclose(np.array(gf1), np.array(gf0), rtol=1e-11, atol=1e-11)
+    assert np.array_equal(np.array(g1), np.array(g0))
+    for A, B in ((J1, J0), (H1, H0)):
+        A, B = ca.DM(A), ca.DM(B)
+        assert A.sparsity().is_subset(B.sparsity()) or B.sparsity().is_subset(A.sparsity())
+        a, bb = np.array(ca.densify(A)), np.array(ca.densify(B))
+        assert np.allclose(a, bb, rtol=1e-10, atol=1e-10 * max(1.0, np.abs(bb).max()))
+        assert A.nnz() <= 1.1 * B.nnz()  # no structural fill the blocks do not have
 
 
 def test_refined_mesh_splits_the_control_intervals_above_the_tolerance():
@@ -126,8 +139,10 @@ def test_refinement_splits_where_the_local_error_is_large_and_warm_starts_on_its
     # Restarted from its files, the refined result resumes on its own mesh, at its optimum.
     r.save(tmp_path)
     warm = optimise(default_request(settings=Settings(nodes=11)), print_level=0, warm_start=Result.load(tmp_path))
-    assert warm.solver["start"] == "resume" and warm.settings["mesh"] == mesh and "refinement" not in warm.solver
+    assert warm.solver["start"] == "neighbour" and warm.solver["started_from"]["kind"] == "given"
+    assert warm.settings["mesh"] == mesh and "refinement" not in warm.solver
     assert warm.solver["status"] in OK and warm.jump_length == pytest.approx(r.jump_length, abs=0.05)
+    assert warm.solver["iterations"] <= 3  # its own primal-dual optimum
 
 
 def test_substeps_refine_the_state_mesh_under_linear_controls():
@@ -176,11 +191,10 @@ def test_second_half_replays_to_the_optimised_landing(model, calm):
 
 @pytest.fixture(scope="module")
 def default_result():
-    # The default case, as the main job runs it: a 26-node start (~15 s), ~100 L-BFGS
-    # iterations on 101 nodes (~35 s), then the take-off intervals whose local error
-    # exceeds 1e-4 split and ~50 more (~30 s), plus ~30 s to build each problem; more on a
-    # loaded machine, so the wall-time limit is raised past a request's 600 s.
-    return optimise(default_request(), print_level=0, time_limit_s=1800.0)
+    # The default case as a first run without the shipped optimum solves it (~40 s): a
+    # 26-node start from the simulation, ~70 L-BFGS iterations on 101 nodes, then the
+    # take-off intervals whose local error exceeds 1e-4 split and ~50 more.
+    return optimise(default_request(settings=Settings(time_limit_s=600.0)), print_level=0, use_nominal=False)
 
 
 @pytest.mark.slow
@@ -262,14 +276,21 @@ def test_results_round_trip_and_files(tmp_path, calm):
 
 def test_warm_start_from_an_earlier_result(tmp_path, calm):
     # An earlier result, read back from its files, restarts the same problem at its
-    # optimum (its collocation points recovered from its states): IPOPT's resume options
-    # keep it there (few iterations, the same jump).
+    # optimum: from its primal-dual solution (solution.npz) IPOPT stays there; from its
+    # states alone (an older result without the file) the collocation points are
+    # recovered and IPOPT resumes (more iterations, the same jump).
     calm.save(tmp_path)
     warm = optimise(default_request(settings=Settings(nodes=FAST, **UNIFORM)), print_level=0,
                     warm_start=Result.load(tmp_path))
-    assert warm.solver["status"] in OK and warm.solver["start"] == "resume" and calm.solver["start"] == "cold"
-    assert warm.solver["iterations"] < calm.solver["iterations"] / 2
+    assert calm.solver["start"] == "cold" and calm.solver["started_from"]["kind"] == "cold"
+    assert warm.solver["status"] in OK and warm.solver["start"] == "neighbour" and warm.solver["iterations"] <= 3
     assert warm.jump_length == pytest.approx(calm.jump_length, abs=0.05)
+    (tmp_path / "solution.npz").unlink()
+    states = optimise(default_request(settings=Settings(nodes=FAST, **UNIFORM)), print_level=0,
+                      warm_start=Result.load(tmp_path))
+    assert states.solver["status"] in OK and states.solver["start"] == "resume"
+    assert states.solver["iterations"] < calm.solver["iterations"]
+    assert states.jump_length == pytest.approx(calm.jump_length, abs=0.05)
 
 
 def test_cli_refuses_a_folder_without_a_result(tmp_path, capsys):
@@ -291,10 +312,14 @@ def test_impossible_settings_are_refused(settings, field):
     with pytest.raises(RequestError, match="hill"):
         parse_request({"jumper": {"mass": 70, "height": 1.84}, "hill": "atlantis"})
     with pytest.raises(ValueError, match="nodes"):
-        OcpSettings(nodes=3)
+        Discretisation(nodes=3)
     with pytest.raises(ValueError, match="lbfgs_history"):
-        OcpSettings(lbfgs_history=0)
-    assert OcpSettings(nodes=11).history == 30 and OcpSettings().history == 6
+        SolverSettings(lbfgs_history=0)
+    assert SolverSettings().history(11) == 30 and SolverSettings().history(101) == 6
+    with pytest.raises(ValueError, match="formulation"):
+        ProblemSettings("fast")
+    with pytest.raises(ValueError, match="weights.length and weights.effort"):
+        Weights(0.0, 0.0)
 
 
 def test_unsolvable_problem_returns_status_not_exception():
@@ -306,12 +331,13 @@ def test_unsolvable_problem_returns_status_not_exception():
 
 
 def test_time_limit_is_the_whole_jobs_budget():
-    # A 21-node solve takes 10-25 s here: with a 1 s budget the job stops IPOPT at its
-    # first iterations and still returns a result that says why (no refinement after it).
-    r = optimise(default_request(settings=Settings(nodes=FAST, time_limit_s=1.0)), print_level=0)
+    # From the simulation the 101-node job takes ~40 s (a 26-node start, the fine grid,
+    # the refinement): with a 1 s budget the job stops IPOPT in its first stage and still
+    # returns a result that says why (no refinement after it).
+    r = optimise(default_request(settings=Settings(time_limit_s=1.0)), print_level=0, use_nominal=False)
     assert r.solver["status"] == "Maximum_WallTime_Exceeded" and not r.solver["success"]
     assert "time limit of 1 s" in r.solver["message"] and "refinement" not in r.solver
-    assert r.solver["iterations"] < 20 and np.isfinite(r.jump_length)
+    assert r.solver["iterations"] < 60 and np.isfinite(r.jump_length)
 
 
 @pytest.mark.slow

@@ -89,10 +89,14 @@ def test_rejections_name_the_field(bad, field, text):
     assert ei.value.to_dict()["field"] == field
 
 
-def test_request_limits_match_the_solver():
-    # request.py stays import-light (no CasADi); its copies of the solver's limits must agree.
-    from skijump_pin import collocation, ocp, request
-    assert request.SCHEMES == collocation.SCHEMES
-    assert request.NODES_RANGE == ocp.NODES_RANGE
-    assert request.SUBSTEPS_RANGE == (1, ocp.SUBSTEPS_MAX)
-    assert request.DEFAULT_SUBSTEPS == ocp.OcpSettings().substeps
+def test_request_limits_are_the_solvers():
+    # request.py owns the limits (one door); the method validates with the same numbers,
+    # so a discretisation at a limit builds and one beyond it fails.
+    from skijump_pin import request
+    from skijump_pin.transcription import Discretisation
+    lo, hi = request.NODES_RANGE
+    assert Discretisation(nodes=lo).nodes == lo and Discretisation(nodes=hi, substeps=request.SUBSTEPS_MAX)
+    for bad in (dict(nodes=lo - 1), dict(nodes=hi + 1), dict(substeps=request.SUBSTEPS_MAX + 1), dict(scheme="euler")):
+        with pytest.raises(ValueError):
+            Discretisation(**bad)
+    assert Discretisation().nodes == request.DEFAULT_NODES and Discretisation().substeps == request.DEFAULT_SUBSTEPS

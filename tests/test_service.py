@@ -16,9 +16,9 @@ from pathlib import Path
 
 import pytest
 
-from service.server import Server, ServiceConfig, run_router
-from service.worker import DEFAULT_JOB, load_job
-from skijump_pin.client import Client, ServiceError
+from skijump_pin.service.server import Server, ServiceConfig, run_router
+from skijump_pin.service.worker import DEFAULT_JOB, load_job
+from skijump_pin.service.client import Client, ServiceError
 from skijump_pin.request import parse_request
 
 JOB = os.environ.get("SKIJUMP_SERVICE_JOB", DEFAULT_JOB)
@@ -26,7 +26,10 @@ JOB = os.environ.get("SKIJUMP_SERVICE_JOB", DEFAULT_JOB)
 # ~6 s solves; one uniform-mesh solve (the local-error refinement, on by default, is the
 # library's and is tested in test_ocp; here it would double every job's solve and build).
 SMALL = {"nodes": 11, "max_iter": 500, "time_limit_s": 120, "refine_tol": 0.0}
-LONG = {"nodes": 101, "max_iter": 3000, "time_limit_s": 600}  # minutes: killed mid-solve
+# Far from every stored optimum and the shipped one (solutions.NEAR: mass 100 kg is 6 units
+# from the default), so it solves from the simulation: ~40 s, killed or cancelled mid-solve.
+LONG = {"nodes": 101, "max_iter": 3000, "time_limit_s": 600}
+LONG_MASS = 100.0
 
 
 def req(mass=70.0, settings=SMALL, **kw):
@@ -169,11 +172,13 @@ def test_warm_start_from_a_stored_result(service):
     srv, ep, c = service
     cold = c.request_jump(req(), timeout=300)  # stored by the round trip, or solved now
     assert cold["success"] and cold["summary"]["solver"]["start"] == "cold"
-    # The same problem from its stored optimum: the solver resumes on the result's grid.
+    # The same problem from its stored optimum: the solver restarts from its primal-dual
+    # solution on the result's grid.
     warm = c.request_jump(req(warm_start=cold["job_id"]), timeout=300)
     assert warm["success"] and not warm["cached"] and warm["job_id"] != cold["job_id"]
     s_cold, s_warm = cold["summary"]["solver"], warm["summary"]["solver"]
-    assert s_warm["start"] == "resume"
+    assert s_warm["start"] == "neighbour" and s_warm["started_from"] == {"kind": "given", "distance": 0.0,
+                                                                         "from": cold["job_id"]}
     assert s_warm["iterations"] < s_cold["iterations"] / 2, (s_warm["iterations"], s_cold["iterations"])
     assert warm["jump_length"] == pytest.approx(cold["jump_length"], abs=0.05)
     stored = json.loads((Path(warm["location"]["dir"]) / "request.json").read_text())
@@ -183,6 +188,21 @@ def test_warm_start_from_a_stored_result(service):
     other = c.request_jump(req(settings={**SMALL, "nodes": 16}, warm_start=cold["job_id"]), timeout=300)
     assert other["success"] and other["summary"]["solver"]["start"] == "warm"
     assert other["summary"]["settings"]["nodes"] == 16
+
+
+def test_a_near_request_starts_from_the_nearest_stored_result(service):
+    # Issue 16: a request near a stored result (2 kg heavier) starts from that result's
+    # primal-dual optimum in the service's store, and the reply says which and how far.
+    srv, ep, c = service
+    grid = {**SMALL, "nodes": 12}  # a grid no other test of this module uses
+    first = c.request_jump(req(mass=70.0, settings=grid), timeout=300)
+    near = c.request_jump(req(mass=72.0, settings=grid), timeout=300)
+    assert first["success"] and near["success"] and near["job_id"] != first["job_id"]
+    sf = near["summary"]["solver"]["started_from"]
+    assert sf["kind"] == "nearest" and sf["from"] == first["job_id"] and sf["distance"] == pytest.approx(0.4)
+    assert near["summary"]["solver"]["start"] == "neighbour"
+    assert near["jump_length"] < first["jump_length"]  # heavier, shorter
+    assert near["summary"]["solver"]["iterations"] < first["summary"]["solver"]["iterations"]
 
 
 def test_bad_input_gets_structured_errors_fast(service):
@@ -221,7 +241,7 @@ def _start_long_solve(c):
 
     def run():
         try:
-            out["res"] = c.request_jump(req(settings=LONG), on_progress=on_progress, timeout=600)
+            out["res"] = c.request_jump(req(mass=LONG_MASS, settings=LONG), on_progress=on_progress, timeout=600)
         except ServiceError as e:
             out["err"] = e
 
@@ -382,7 +402,7 @@ def test_scale_out_through_router(tmp_path):
             for sid in ("srv0", "srv1"):
                 r = next(r for r in out if r["server_id"] == sid)
                 w = c.request_jump(req(mass=r["summary"]["jumper"]["mass"], warm_start=r["job_id"]), timeout=600)
-                assert w["success"] and w["server_id"] == sid and w["summary"]["solver"]["start"] == "resume"
+                assert w["success"] and w["server_id"] == sid and w["summary"]["solver"]["start"] == "neighbour"
     finally:
         for s in servers:
             s.stop()

@@ -52,7 +52,7 @@ def cmd_router(args) -> int:
 
 
 def cmd_request(args) -> int:
-    from skijump_pin.client import Client, ServiceError
+    from skijump_pin.service.client import Client, ServiceError
 
     if args.file:
         payload = json.loads(Path(args.file).read_text()) if args.file != "-" else json.load(sys.stdin)

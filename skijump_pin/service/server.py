@@ -165,7 +165,8 @@ class Slot(threading.Thread):
         out = srv.store.new_tmp(job.job_id)
         w.stop.clear()
         warm = srv.store.result_dir(job.req.warm_start) if job.req.warm_start else None
-        w.conn.send(("job", job.job_id, job.req.to_dict(include_id=False), str(out), warm and str(warm)))
+        w.conn.send(("job", job.job_id, job.req.to_dict(include_id=False), str(out), warm and str(warm),
+                     str(srv.store.root)))
         srv._publish(job.job_id, {"event": "started", "job_id": job.job_id, "server_id": srv.cfg.server_id})
         deadline = time.monotonic() + job.req.settings.time_limit_s + srv.cfg.grace_s
         while True:

@@ -1,6 +1,6 @@
 """Client of the coach service over Zenoh (protocol: docs/service.md).
 
-    from skijump_pin.client import request_jump, fetch, list_results, cancel
+    from skijump_pin.service.client import request_jump, fetch, list_results, cancel
     res = request_jump({"jumper": {"mass": 70, "height": 1.84}, "hill": "okurayama"},
                        connect="tcp/127.0.0.1:7447", on_progress=print)
     rrd = fetch(res["job_id"], "recording.rrd")

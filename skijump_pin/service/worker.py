@@ -3,7 +3,7 @@
 Each worker is a separate interpreter that owns its CasADi/IPOPT objects (one nlpsol
 must never be shared between threads).  The server talks to it over a Pipe:
 
-    server -> worker   ("job", job_id, request_dict, out_dir, warm_dir) | ("quit",)
+    server -> worker   ("job", job_id, request_dict, out_dir, warm_dir, store_dir) | ("quit",)
     worker -> server   ("ready", pid) | ("progress", job_id, dict)
                        | ("done", job_id, summary) | ("failed", job_id, message, traceback)
 
@@ -45,7 +45,7 @@ def worker_main(conn, stop, job_path: str) -> None:  # runs in the child process
             return
         if msg[0] != "job":
             return
-        _, job_id, req_dict, out_dir, warm_dir = msg
+        _, job_id, req_dict, out_dir, warm_dir, store_dir = msg
         last = [0.0]
 
         def progress(d, job_id=job_id):
@@ -58,7 +58,10 @@ def worker_main(conn, stop, job_path: str) -> None:  # runs in the child process
         try:
             req = parse_request(req_dict)
             # warm_dir: the stored result the request's warm_start names (resolved by the server)
+            # store_dir: the server's stored results, the nearest of which starts the solve
             kw = {"warm_start": Path(warm_dir)} if warm_dir else {}
+            if store_dir:
+                kw["store"] = [Path(store_dir)]
             summary = fn(req, Path(out_dir), progress=progress, should_stop=stop.is_set, **kw)
             conn.send(("done", job_id, summary))
         except BaseException as e:  # a bug in the job: report it, stay alive

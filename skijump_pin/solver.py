@@ -1,0 +1,197 @@
+"""IPOPT on a transcribed problem: options, progress, starts.
+
+`Solver` wraps one nlpsol per kind of start for a built NLP (transcription.Collocation).
+The settings here are the method's, apart from the problem's (problem.py) and the
+discretisation's (transcription.py).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Optional
+
+import casadi as ca
+import numpy as np
+
+# IPOPT options by the kind of start.  IPOPT's defaults (mu_init 0.1, bound_push and
+# bound_frac 1e-2; with the L-BFGS Hessian the adaptive barrier update) first move a
+# near-optimal guess away from its active bounds and back.
+#   cold:   from a simulated or interpolated guess.
+#   warm:   from the optimum of a nearby problem on another grid (a coarse stage): a small
+#           barrier and bound push keep the guess.
+#   resume: from the states of an optimum on this problem's grid (no multipliers): the
+#           monotone barrier update from a small mu.
+#   neighbour: from a stored primal-dual optimum on this grid, of this or a nearby
+#           request: IPOPT's warm start of the multipliers too, with the bound pushes
+#           that keep them; a solve of the same request restarts in 0 iterations, where
+#           the primal values alone took 72 (docs/benchmarks.md has the counts of each).
+START_OPTIONS = {
+    "cold": {},
+    "warm": {"ipopt.mu_init": 1e-4, "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6},
+    "resume": {"ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-6,
+               "ipopt.bound_push": 1e-6, "ipopt.bound_frac": 1e-6},
+    "neighbour": {"ipopt.warm_start_init_point": "yes", "ipopt.mu_strategy": "monotone", "ipopt.mu_init": 1e-6,
+                  **{f"ipopt.warm_start_{k}": 1e-9 for k in ("bound_push", "bound_frac", "slack_bound_push",
+                                                             "slack_bound_frac", "mult_bound_push")}},
+}
+HESSIANS = ("limited-memory", "exact")
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    tol: float = 1e-5  # paper Section 4
+    max_iter: int = 1000
+    time_limit_s: float = 600.0
+    print_level: int = 5  # IPOPT's; 0 = quiet
+    hessian: str = "limited-memory"
+    # IPOPT limited_memory_max_history; None: 30 below 26 nodes, else 6 (IPOPT's default).
+    lbfgs_history: Optional[int] = None
+    # IPOPT's "acceptable" stop: after 15 iterations at 10x the tolerance (constraints to
+    # 1e-6); with L-BFGS the last digits of the dual infeasibility converge slowly.
+    acceptable_tol: float = 1e-4
+    linear_solver: str = "mumps"
+    mumps_pivot_order: int = 5  # METIS (docs/benchmarks.md: 1.6x faster than MUMPS's choice)
+    # The derivatives as compiled C code (compiled.py): faster iterations, a compile of
+    # tens of seconds once per formulation and mesh kind (docs/benchmarks.md).
+    compiled: bool = False
+
+    def __post_init__(self):
+        if not (isinstance(self.tol, float) and 1e-10 <= self.tol <= 1e-2):
+            raise ValueError(f"tol must be in 1e-10..1e-2, got {self.tol!r}")
+        if isinstance(self.max_iter, bool) or not (isinstance(self.max_iter, int) and 0 <= self.max_iter <= 3000):
+            raise ValueError(f"max_iter must be an integer in 0..3000, got {self.max_iter!r}")
+        t = self.time_limit_s
+        if isinstance(t, bool) or not (isinstance(t, (int, float)) and math.isfinite(t) and 1 <= t <= 3600):
+            raise ValueError(f"time_limit_s must be in 1..3600, got {t!r}")
+        if self.hessian not in HESSIANS:
+            raise ValueError(f"hessian must be one of {', '.join(HESSIANS)}, got {self.hessian!r}")
+        mp = self.mumps_pivot_order
+        if isinstance(mp, bool) or not isinstance(mp, int) or not 0 <= mp <= 7:
+            raise ValueError(f"mumps_pivot_order must be an integer in 0..7, got {mp!r}")
+        h = self.lbfgs_history
+        if h is not None and (isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= 100):
+            raise ValueError(f"lbfgs_history must be an integer in 1..100 or None, got {h!r}")
+
+    def history(self, nodes: int) -> int:
+        """Each iteration costs 2 x history back-solves with a factor that grows with the
+        grid; on coarse grids the longer history saves iterations (docs/benchmarks.md)."""
+        if self.lbfgs_history is not None:
+            return self.lbfgs_history
+        return 30 if nodes < 26 else 6
+
+    def ipopt_options(self, nodes: int) -> dict:
+        opts = {"ipopt.tol": self.tol, "ipopt.max_iter": self.max_iter,
+                "ipopt.max_wall_time": float(self.time_limit_s), "ipopt.print_level": self.print_level,
+                "print_time": False, "ipopt.linear_solver": self.linear_solver,
+                "ipopt.hessian_approximation": self.hessian,
+                "ipopt.limited_memory_max_history": self.history(nodes),
+                "ipopt.acceptable_tol": self.acceptable_tol, "ipopt.acceptable_iter": 15,
+                "ipopt.acceptable_constr_viol_tol": 1e-6, "error_on_fail": False}
+        if self.linear_solver == "mumps":
+            opts["ipopt.mumps_pivot_order"] = self.mumps_pivot_order
+        if self.print_level == 0:
+            opts["ipopt.sb"] = "yes"
+        return opts
+
+
+class Progress(ca.Callback):
+    """IPOPT iteration callback: reports (iter, objective, infeasibility, elapsed) as the
+    iterations happen, and stops IPOPT when should_stop() says so."""
+
+    def __init__(self, ng, lbg, ubg):
+        ca.Callback.__init__(self)
+        self.ng = ng
+        self.lbg, self.ubg = np.asarray(lbg).ravel(), np.asarray(ubg).ravel()
+        self.start(None, None)
+        self.construct("progress", {})
+
+    def start(self, report, should_stop):
+        self.report, self.should_stop = report, should_stop
+        self.log, self.t0, self.k = [], time.perf_counter(), 0
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = ca.nlpsol_out(i)  # only f and g are needed: empty inputs for the rest
+        if n == "g":
+            return ca.Sparsity.dense(self.ng)
+        if n == "f":
+            return ca.Sparsity.dense(1)
+        return ca.Sparsity(0, 0)
+
+    def eval(self, arg):
+        g = np.asarray(arg[ca.nlpsol_out().index("g")]).ravel()
+        inf_pr = float(np.max(np.maximum(0, np.maximum(self.lbg - g, g - self.ubg)), initial=0.0))
+        entry = {"iter": self.k, "objective": float(arg[ca.nlpsol_out().index("f")]),
+                 "inf_pr": inf_pr, "elapsed_s": time.perf_counter() - self.t0}
+        self.k += 1
+        self.log.append(entry)
+        if self.report is not None:
+            self.report(entry)
+        return [1 if (self.should_stop is not None and self.should_stop()) else 0]
+
+
+@dataclass
+class Solution:
+    w: np.ndarray
+    lam_g: np.ndarray
+    lam_x: np.ndarray
+    stats: dict
+    iterations: list
+
+
+class Solver:
+    """IPOPT for one transcribed NLP; one nlpsol per kind of start, built on first use."""
+
+    def __init__(self, colloc, settings: SolverSettings = SolverSettings()):
+        self.colloc, self.settings = colloc, settings
+        self._solvers = {}
+        self.progress = Progress(colloc.ng, colloc.lbg, colloc.ubg)
+
+    def derivatives(self) -> dict:
+        """The NLP's derivatives assembled from its blocks (nlp_blocks.py), built once."""
+        if not hasattr(self, "_derivatives"):
+            b, cc = self.colloc.blocks, self.settings.compiled
+            self._derivatives = {"grad_f": b.grad_f(cc), "jac_g": b.jac_g(cc)}
+            if self.settings.hessian == "exact":
+                self._derivatives["hess_lag"] = b.hess_lag(cc)
+        return self._derivatives
+
+    def nlpsol(self, start: str = "cold") -> ca.Function:
+        if start not in START_OPTIONS:
+            raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
+        if start not in self._solvers:
+            opts = {**self.settings.ipopt_options(self.colloc.N), "iteration_callback": self.progress,
+                    **START_OPTIONS[start], **self.derivatives()}
+            self._solvers[start] = ca.nlpsol("flight", "ipopt", self.colloc.nlp, opts)
+        return self._solvers[start]
+
+    def solve(self, w0, p, start="cold", progress=None, should_stop=None, lam_g0=None, lam_x0=None) -> Solution:
+        t_build = time.perf_counter()
+        solver = self.nlpsol(start)
+        self.progress.start(progress, should_stop)
+        t0 = time.perf_counter()
+        c = self.colloc
+        kw = {}
+        if lam_g0 is not None:
+            kw["lam_g0"], kw["lam_x0"] = lam_g0, lam_x0
+        sol = solver(x0=w0, p=p, lbx=c.lbw, ubx=c.ubw, lbg=c.lbg, ubg=c.ubg, **kw)
+        wall = time.perf_counter() - t0
+        st = solver.stats()
+        stats = {"status": st.get("return_status", "unknown"), "success": bool(st.get("success", False)),
+                 "iterations": int(st.get("iter_count", len(self.progress.log))), "solve_time_s": wall,
+                 "objective": float(sol["f"]), "n_variables": c.nw, "n_constraints": c.ng,
+                 "start": start, "build_time_s": t0 - t_build}
+        return Solution(np.asarray(sol["x"]).ravel(), np.asarray(sol["lam_g"]).ravel(),
+                        np.asarray(sol["lam_x"]).ravel(), stats, list(self.progress.log))
