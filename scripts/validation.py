@@ -43,7 +43,7 @@ from skijump_pin.request import JumpRequest, parse_request  # noqa: E402
 DOC = ROOT / "docs" / "validation.md"
 FIG = ROOT / "docs" / "figures" / "validation"
 HILL_KEY = "okurayama"
-CACHE_VERSION = 1  # bump when what a cached case holds changes
+CACHE_VERSION = 2  # bump when what a cached case holds changes
 CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 # Published figures (each: value, source).  Read from the sources' abstracts or pages as
@@ -168,12 +168,12 @@ def solve(name: str, over: dict, cache: Path, relaxed: RelaxedBounds | None = No
     return out
 
 
-# ---- the V factor, as the proposed aerodynamics.py change would apply it ---------------
+# ---- the former span model of the V, for the record of what f(V) changed -------------------
 
-def patched_forces(P, V, wind, geom, coeffs=None, rho=aero.RHO):
-    """aerodynamics.forces with the skis' V dependence by v_angle.factor (the change
-    proposed for aerodynamics.py in issue 17: the lift slope of the calibration posture's
-    span times f(V)/f(V_ref)).  Used only in a subprocess (--v-factor-case)."""
+def span_forces(P, V, wind, geom, coeffs=None, rho=aero.RHO):
+    """aerodynamics.forces as it was before issue 17 item 4: the skis' lift slope from their
+    span across the flow, L |sin beta| + W |cos beta| (aero.ski_span), which grows with the V
+    without limit.  Used only in a subprocess (--span-model-case)."""
     import casadi as ca
     from skijump_pin.urdf_generator import FRAMES
 
@@ -190,11 +190,7 @@ def patched_forces(P, V, wind, geom, coeffs=None, rho=aero.RHO):
         alphas.append(ca.atan2(-wn, wt_abs))
         if b.startswith("ski"):
             L, W, A = geom["length"]["ski"], geom["ski_width"], geom["area"]["ski"]
-            psi = math.radians(v_angle.V_REF_DEG / 2)
-            span_ref = L * math.sin(psi) + W * math.cos(psi)
-            wt = w - ca.dot(w, n[b]) * n[b]
-            sin_yaw = ca.dot(wt / (ca.sqrt(ca.sumsqr(wt)) + 1e-9), ca.cross(n[b], e[b]))
-            kp = c.kp_ski * aero.lift_slope(span_ref**2 / A) * v_angle.factor_of_flow(sin_yaw)
+            kp = c.kp_ski * aero.lift_slope(aero.ski_span(w, e[b], n[b], L, W) ** 2 / A)
             sep, pot = aero.plate_force(w, w_ac, e[b], n[b], A, kp, c.kv_ski, c.cf_ski, rho)
         else:
             A = geom["area"][b]
@@ -204,15 +200,23 @@ def patched_forces(P, V, wind, geom, coeffs=None, rho=aero.RHO):
     return ca.horzcat(*Fs), ca.horzcat(*Fac), ca.vertcat(*alphas)
 
 
-def v_factor_case(cache: Path) -> dict:
-    """The default optimum with the V factor (in a subprocess: the patch must precede
-    every problem the process builds)."""
+V_TABLE_DEG = [0, 15, 30, 35, 40, 45]
+V_FIGURE_DEG = list(range(0, 46))
+
+
+def span_model_case(cache: Path) -> dict:
+    """The default optimum and the V dependence under the former span model (in a
+    subprocess: the patch must precede every problem the process builds)."""
     import subprocess
 
-    f = cache / "vfactor.json"
+    f = cache / f"spanmodel-v{CACHE_VERSION}.json"
     if not f.exists():
-        subprocess.run([sys.executable, __file__, "--v-factor-case", "--cache", str(cache)], check=True)
+        subprocess.run([sys.executable, __file__, "--span-model-case", "--cache", str(cache)], check=True)
     return json.loads(f.read_text())
+
+
+def _factor_lists(mf) -> dict:
+    return {k: np.asarray(v).tolist() for k, v in mf.items() if k != "alpha_deg"}
 
 
 # ---- point mass beside a four-body optimum -----------------------------------------------
@@ -277,13 +281,14 @@ def fig_areas(model, cases, path):
     plt.close(fig)
 
 
-def fig_v(model, path):
-    V = np.linspace(0, 45, 46)
+def fig_v(model, span_model, path):
+    V = np.asarray(V_FIGURE_DEG, float)
     mf = v_angle.model_factor(model, V)
     fig, ax = plt.subplots(figsize=(5, 3.2))
-    ax.plot(V, mf["ski_force"], "b--", label="model now: ski normal force / at V 35")
-    ax.plot(V, mf["lift_rel"], "b:", label="model now: whole-jumper L/q / at V 35")
-    ax.plot(V, [float(v_angle.factor(math.radians(x))) for x in V], "k-", label="f(V) (v_angle.py)")
+    ax.plot(V, mf["ski_force"], "b-", label="model: ski normal force / at V 35")
+    ax.plot(V, mf["lift_rel"], "b:", label="model: whole-jumper L/q / at V 35")
+    ax.plot(V, span_model["ski_force"], "0.5", ls="--", label="former span model: ski force / at V 35")
+    ax.plot(V, [float(v_angle.factor(math.radians(x))) for x in V], "k-", lw=0.6, label="f(V) (v_angle.py)")
     for d in v_angle.data_factors():
         ax.plot(d["v_angle_deg"], d["factor"], "ro" if "0" == d["condition"][-1] else "rs", ms=5)
     ax.plot([], [], "ro", label="Virmavirta & Kivekäs 2019, edge 0 / 10 (squares)")
@@ -374,15 +379,15 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cache", default="/tmp/skijump_validation")
     ap.add_argument("--fresh", action="store_true", help="ignore cached solves")
-    ap.add_argument("--v-factor-case", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--span-model-case", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     cache = Path(a.cache)
-    if a.v_factor_case:
-        aero.forces = patched_forces
-        c = solve("vfactor", {}, cache)
-        c["calibration_unchanged"] = {k: [getattr(aero.COEFFS, k), v] for k, v in
-                                      vars(aero.calibrate(load_model())[0]).items()}
-        (cache / "vfactor.json").write_text(json.dumps(c))
+    if a.span_model_case:
+        aero.forces = span_forces
+        c = solve("spanmodel", {}, cache)
+        c["table"] = _factor_lists(v_angle.model_factor(load_model(), V_TABLE_DEG))
+        c["figure"] = _factor_lists(v_angle.model_factor(load_model(), V_FIGURE_DEG))
+        (cache / f"spanmodel-v{CACHE_VERSION}.json").write_text(json.dumps(c))
         return
     if a.fresh and cache.exists():
         for f in cache.glob("*.json"):
@@ -422,8 +427,8 @@ def main(argv=None):
                                            alpha_only)
     no_v = RelaxedBounds(v_max_deg=40.0)
     cases["effort0_relaxed_v40"] = solve("effort0_relaxed_v40", {"settings.weights.effort": 0.0}, cache, no_v)
-    vf = v_factor_case(cache)
-    qv = np.degrees(np.asarray(vf["q"]))
+    sm = span_model_case(cache)
+    qv = np.degrees(np.asarray(cases["default"]["q"]))
 
     # Point mass with the four-body model's conventions (CoM start, landing, measuring point).
     pm = pmod.PointMass(m_sys, rho0, **pmod.LANDING_FOUR_BODY)
@@ -500,7 +505,7 @@ def main(argv=None):
 
     # Figures.
     fig_areas(model, cases, FIG / "areas.png")
-    fig_v(model, FIG / "v_angle.png")
+    fig_v(model, sm["figure"], FIG / "v_angle.png")
     fig_trajectories(hill, cases, {"schedule": pm_sched, "constant": pm_const}, FIG / "point_mass.png")
     fig_attribution(rows, FIG / "attribution.png")
     fig_wind({"pm": wind_pm, "fb": wind_fb, "pm_ref": pm0}, hs, FIG / "wind.png")
@@ -512,7 +517,8 @@ def main(argv=None):
     inside = (al >= 20) & (al <= 45)
     dl = lq[1:][inside[1:]] / aero.lift_area_data(al[1:][inside[1:]]) - 1
     dd = dq[1:][inside[1:]] / aero.drag_area_data(al[1:][inside[1:]]) - 1
-    mf = v_angle.model_factor(model, [0, 15, 30, 35, 40, 45])
+    mf = v_angle.model_factor(model, V_TABLE_DEG)
+    smf = sm["table"]
     qd = np.degrees(np.asarray(d["q"]))
     slope_end = math.degrees(math.atan(float(hill.slope(d["com"][-1][0]))))
     wall = time.perf_counter() - t_start
@@ -611,9 +617,13 @@ def main(argv=None):
     w(f"| replay residual | the own-area replay minus the four-body length | {-resid_d:+.2f} |")
     w(f"| **sum** | | **{trim_d - fit_default - resid_d:+.2f}** |")
     w("")
-    w("So the default loses about twice the gap to the alpha(t) it can trim, and wins part of it back because its "
-      "postures lift more than Mueller's one posture at the same ski angle of attack (see the areas below). Why "
-      "it flies that alpha(t): **re-solves**, in this order (each measured after the ones above it):\n")
+    w(f"So the default loses {trim_d:.1f} m to the alpha(t) it can trim, and "
+      + (f"{-fit_default:.1f} m more because its postures, at the same ski angle of attack, have less lift or more "
+         "drag than Mueller's one posture" if fit_default < 0 else
+         f"wins {fit_default:.1f} m back because its postures lift more than Mueller's one posture at the same ski "
+         "angle of attack")
+      + " (see the areas below). Why it flies that alpha(t): **re-solves**, in this order (each measured after "
+      "the ones above it):\n")
     w("| term | how measured | metres of the gap |")
     w("|---|---|---|")
     w(f"| effort weight | re-solve with settings.weights.effort 0 (was 1; the cost's effort term at the default "
@@ -624,7 +634,7 @@ def main(argv=None):
       f"{relaxed.body_alpha[0]:g}..{relaxed.body_alpha[1]:g} deg (was 0..60) | {alpha_term:+.2f} |")
     w(f"| joint bounds | and further the joint ranges widened by {relaxed.joint_margin:g} deg each side (V still "
       f"at most 40) | {joint_term:+.2f} |")
-    w(f"| the V bound | and V at most {relaxed.v_max:g} deg (was 40; the span model still gains lift there) | "
+    w(f"| the V bound | and V at most {relaxed.v_max:g} deg (was 40) | "
       f"{v_term:+.2f} |")
     w(f"| per-body fit away from its calibration posture | at that optimum: a point mass with Mueller's curves at "
       f"its ski angle of attack alpha(t) minus one with its own L/q(t), D/q(t) | {-fit_term:+.2f} |")
@@ -646,8 +656,7 @@ def main(argv=None):
           f"cost the four-body optimum lands at {er['jump_length']:.1f} m, {er['jump_length'] - pm_wide.jump_length:.1f} m "
           "beyond the point mass that flies Mueller's curves with the best schedule: it finds postures where the "
           "per-body plates lift more than any point on the curve measured in one posture. Of the bounds, the V's "
-          f"is worth most ({v_term:+.1f} m from 40 to 45 deg: the span model's lift still grows there, issue 17 "
-          f"item 4); the angles of attack {alpha_term:+.1f} m (the optimum then flies the skis at "
+          f"is worth {v_term:+.1f} m (40 to 45 deg); the angles of attack {alpha_term:+.1f} m (the optimum then flies the skis at "
           f"{np.min(np.asarray(er['alpha_deg'])[1:, 3]):.0f} deg and the torso with the flow on its back, "
           f"{np.min(np.asarray(er['alpha_deg'])[1:, 0]):.0f} deg: outside every datum), the other joints "
           f"{joint_term:+.1f} m. It also lands with its centre of mass {rep_er['convention']['landing_gap']:+.2f} m "
@@ -657,8 +666,10 @@ def main(argv=None):
     w(f"The terms add up to the gap by construction; their order matters (each is measured after the ones above "
       f"it). Read with the sign: a negative fit term means the per-body model flies with *more* lift than "
       f"Mueller's curve at the same ski angle of attack (at the default optimum the same comparison gives "
-      f"{-fit_default:+.2f} m): its postures (V 40 deg against the calibration's 35, the arms and hips it "
-      "chooses) lift more than the one posture Mueller measured. The trim term is what the pitch balance "
+      f"{-fit_default:+.2f} m" + ("): its postures (the arms, hips and V it chooses) lift more than the one posture "
+                                  "Mueller measured. " if fit_default > 0 else
+                                  ": at its postures the per-body model has more drag or less lift than Mueller's "
+                                  "curve; a positive term is that loss). ") + "The trim term is what the pitch balance "
       "costs: the jumper cannot fly the alpha schedule the point mass chooses, because every posture must also "
       "balance the pitching moment, through muscles that take time. This is the multi-body model's own loss; "
       "the fit term is the part where it is not the data but the per-body extrapolation that decides.\n")
@@ -676,51 +687,54 @@ def main(argv=None):
       "against posture could be read (docs/physics.md, the reference analysis (docs/validation.md)).\n")
     w("![areas](figures/validation/areas.png)\n")
     w("### The V angle (issue 17, item 4)\n")
-    w("The present span model against the data (`skijump_pin/v_angle.py` has them, with their sources):\n")
-    w("| V [deg] | model now: ski force / at 35 | model now: whole L/q / at 35 | f(V) | data |")
-    w("|---|---|---|---|---|")
+    w("The skis' V enters through the published data (`skijump_pin/v_angle.py` has them, with their sources): "
+      "their normal force is the calibration posture's times f(V) = C(V)/C(35), C = C0 + dC tanh((V/15.8 deg)^2), "
+      f"levels fitted to Virmavirta & Kivekäs: C0 = {v_angle.C0:.3f}, dC = {v_angle.DC:.3f}. It replaced a span "
+      "model (the skis' lift slope from their span across the flow, L |sin beta| + W |cos beta|) that made the "
+      "lift grow with the V without limit:\n")
+    w("| V [deg] | model: ski force / at 35 | model: whole L/q / at 35 | f(V) | former span model: ski force / at 35 | data |")
+    w("|---|---|---|---|---|---|")
     dfs = v_angle.data_factors()
-    for i, V in enumerate([0, 15, 30, 35, 40, 45]):
+    for i, V in enumerate(V_TABLE_DEG):
         dat = ", ".join(f"{x['factor']:.2f} ({x['condition']})" for x in dfs if x["v_angle_deg"] == V)
         w(f"| {V} | {mf['ski_force'][i]:.3f} | {mf['lift_rel'][i]:.3f} | {float(v_angle.factor(math.radians(V))):.3f} "
-          f"| {dat or '-'} |")
+          f"| {smf['ski_force'][i]:.3f} | {dat or '-'} |")
     w("")
     w("Data: Virmavirta & Kivekäs 2019 (isolated ski, alpha 30 deg): C_L 0.42 -> 0.90 (edge 0) and 0.70 -> 0.87 "
-      "(edge 10) for V 0 -> 30 deg, i.e. a ratio of 1.24-2.14 where the span model gives "
-      f"{mf['ski_force'][2] / mf['ski_force'][0]:.0f}; Hu, Chen & Zhang 2018 (CFD, V 24-40): the whole jumper "
-      "changes little, L/D slightly falls; optimum V 26 (Seo et al. 2004), 25-30 (review), 32 (Liao et al. "
-      "2023). f(V) = C(V)/C(35), C = C0 + dC tanh((V/15.8 deg)^2), levels fitted to Virmavirta & Kivekäs: "
-      f"C0 = {v_angle.C0:.3f}, dC = {v_angle.DC:.3f}. What the data cannot fix: the shape between 0 and 24 deg "
-      "and any fall above 30 (no numbers); so f is flat there, and the optimal V is left to the trim and the "
-      "effort. The diff to aerodynamics.py is in the report of issue 17 (it leaves the calibration "
-      "unchanged: at V = 35 deg f = 1).\n")
+      f"(edge 10) for V 0 -> 30 deg, i.e. a ratio of 1.24-2.14; the model gives {mf['ski_force'][2] / mf['ski_force'][0]:.2f}, "
+      f"the span model gave {smf['ski_force'][2] / smf['ski_force'][0]:.0f}. Hu, Chen & Zhang 2018 (CFD, V 24-40): "
+      "the whole jumper changes little, L/D slightly falls; optimum V 26 (Seo et al. 2004), 25-30 (review), 32 "
+      "(Liao et al. 2023). What the data cannot fix: the shape between 0 and 24 deg and any fall above 30 (no "
+      "numbers); so f is flat there, and the optimal V is left to the trim and the effort.\n")
     f0 = float(v_angle.factor(0.0))
     share = aero.SKI_FORCE_SHARE
     bw = v_angle.WHOLE_JUMPER_V_STYLE
     w(f"A whole-jumper check of the level at V = 0: V-style lifts {100 * (bw['lift_ratio'] - 1):.0f} % more than "
-      f"the parallel style ({bw['source']}; {bw['caveat']}). The model now gives "
-      f"{100 * (1 / mf['lift_rel'][0] - 1):.0f} % (V 35 against 0, same body posture); with f, taking the skis' "
-      f"{100 * share:.0f} % share, {100 * (1 / (1 - share + share * f0) - 1):.0f} % (the edge-angle band "
+      f"the parallel style ({bw['source']}; {bw['caveat']}). The model gives "
+      f"{100 * (1 / mf['lift_rel'][0] - 1):.0f} % (V 35 against 0, same body posture; the edge-angle band of the "
+      f"ski data with the skis' {100 * share:.0f} % share: "
       f"{100 * (1 / (1 - share + share * max(x['factor'] for x in dfs if x['v_angle_deg'] == 0)) - 1):.0f}-"
-      f"{100 * (1 / (1 - share + share * min(x['factor'] for x in dfs)) - 1):.0f} %). "
-      "The one whole-jumper figure sits between the two; it also contains the change of body posture, so it "
-      "cannot choose between them.\n")
-    cal = vf.get("calibration_unchanged", {})
-    dcal = max((abs(a - b) for a, b in cal.values()), default=float("nan"))
-    w(f"With that change (applied in a subprocess of this script, `--v-factor-case`), the default request "
-      f"lands at **{vf['jump_length']:.1f} m** ({vf['jump_length'] - d['jump_length']:+.1f} m; {vf['status']}, "
-      f"{vf['iterations']} iterations from the shipped optimum), flight time {vf['flight_time']:.2f} s; the "
-      f"calibration redone under it moves no multiplier by more than {dcal:.1e}. V goes "
-      f"{qv[0, 6]:.0f} -> {qv[len(qv) // 4, 6]:.0f} deg at {vf['t'][len(qv) // 4]:.2f} s -> {qv[:, 6].max():.1f} deg "
-      f"(max) -> {qv[-1, 6]:.1f} deg at landing. The length falls because the present model gives the skis "
-      f"{100 * (mf['ski_force'][4] - 1):.0f} % more force at V 40 than at the calibration's 35 deg (the whole "
-      f"jumper {100 * (mf['lift_rel'][4] - 1):.0f} % more lift), which no datum supports. V still opens to its "
-      "40 deg bound: above ~24 deg the data make it aerodynamically indifferent, so something else (the pitch "
-      "balance: the skis' quarter-chord points move with the V; the V muscles) decides, and the bound stays "
-      "active. **The data read here cannot fix the optimal V**: that needs the whole jumper's lift and drag "
-      "against V above 24 deg with numbers (Hu et al. 2018's tables, Seo, Watanabe & Murakami 2004's database, "
-      "Barnes, Tuplin & Walker 2022), none of which could be read; with a plateau, the optimum's V is a property "
-      "of the trim and the effort, not of the aerodynamics.\n")
+      f"{100 * (1 / (1 - share + share * min(x['factor'] for x in dfs)) - 1):.0f} %), the span model gave "
+      f"{100 * (1 / smf['lift_rel'][0] - 1):.0f} %. The one whole-jumper figure also contains the change of body "
+      "posture, so it is a bound on the order, not a check of the number.\n")
+    dcal = max(abs(getattr(aero.COEFFS, k) - v) for k, v in vars(aero.calibrate(model)[0]).items())
+    on_bound = qv[:, 6].max() > 39.5
+    w(f"The default lands at **{d['jump_length']:.1f} m**; the same request under the span model lands at "
+      f"{sm['jump_length']:.1f} m ({sm['status']}, {sm['iterations']} iterations; {d['jump_length'] - sm['jump_length']:+.1f} m "
+      f"for the data-bounded V). The calibration posture has V = 35 deg, where f = 1, so the multipliers stay "
+      f"(the fit redone moves none by more than {dcal:.1e}). The span model gave the skis "
+      f"{100 * (smf['ski_force'][4] - 1):.0f} % more force at V 40 than at 35 (the whole jumper "
+      f"{100 * (smf['lift_rel'][4] - 1):.0f} % more lift), which no datum supports; the model now "
+      f"{100 * (mf['ski_force'][4] - 1):+.1f} %. In the default optimum V goes {qv[0, 6]:.0f} -> "
+      f"{qv[len(qv) // 4, 6]:.0f} deg at {d['t'][len(qv) // 4]:.2f} s -> {qv[:, 6].max():.1f} deg (max) -> "
+      f"{qv[-1, 6]:.1f} deg at landing" + (
+          ": it still opens to its 40 deg bound. Above ~24 deg the data make the V aerodynamically indifferent "
+          "(f rises by under 2 %), so the small gain left, the pitch balance (the skis' quarter-chord points move "
+          "with the V) and the V muscles decide, and the bound stays active. " if on_bound else ". ") +
+      "**The data read here cannot fix the optimal V**: that needs the whole jumper's lift and drag against V "
+      "above 24 deg with numbers (Hu et al. 2018's tables, Seo, Watanabe & Murakami 2004's database, Barnes, "
+      "Tuplin & Walker 2022), none of which could be read; with a plateau, the optimum's V is a property of the "
+      "trim and the effort, not of the aerodynamics.\n")
     w("![V](figures/validation/v_angle.png)\n")
     w("## Wind effects in metres per m/s\n")
     w(f"Wind along the slope at K ({math.degrees(slope_K):.1f} deg), steady over the flight:\n")
@@ -763,7 +777,8 @@ def main(argv=None):
       f"{qd[-1, 3]:.0f} deg at landing | {'yes' if abs(qd[-1, 3]) < 10 else 'no: they open before the landing'} |")
     w(f"| the leg-ski gap closes | body-ski {qd[0, 5]:.0f} -> max {qd[:, 5].max():.0f} -> {qd[-1, 5]:.0f} deg | "
       f"{'yes' if qd[-1, 5] < qd[:, 5].max() - 5 else 'no'} (after opening to the maximum first) |")
-    w(f"| the V angle stays almost constant | {qd[0, 6]:.0f} -> {qd[:, 6].max():.0f} deg (on its bound) | "
+    w(f"| the V angle stays almost constant | {qd[0, 6]:.0f} -> {qd[:, 6].max():.0f} deg"
+      f"{' (on its bound)' if qd[:, 6].max() > 39.5 else ''} | "
       "after the first 0.8 s, yes; the paper starts from an open V |")
     w("")
     w("![fig4](figures/validation/fig4_angles.png)\n")
@@ -776,8 +791,8 @@ def main(argv=None):
                "effort0_relaxed_alpha": " + angles of attack relaxed", "effort0_relaxed_v40":
                " + angles of attack and joints relaxed, V at most 40"}.get(name, "")
         w(f"| {name} | {ch} | {c['jump_length']:.2f} m | {c['status']} | {c['iterations']} |")
-    w(f"| vfactor | aerodynamics with v_angle.factor (subprocess) | {vf['jump_length']:.2f} m | {vf['status']} | "
-      f"{vf['iterations']} |")
+    w(f"| spanmodel | `{{}}` under the former span model of the V (subprocess) | {sm['jump_length']:.2f} m | "
+      f"{sm['status']} | {sm['iterations']} |")
     w("")
     DOC.write_text("\n".join(md) + "\n")
     print(f"wrote {DOC} and {len(list(FIG.glob('*.png')))} figures in {time.perf_counter() - t_start:.0f} s")

@@ -16,10 +16,13 @@ small AR; 2 pi for large AR), see lift_slope().  The angle of attack a of each b
 orientation, so posture changes lift, drag and (through the lever arms of the centres of
 pressure) the pitching moment.  The separated-flow part acts at mid-chord, the potential
 part at the quarter-chord point (urdf_generator.FRAMES); for the V of the skis that puts
-the lift of the skis well ahead of the binding, which is what lets a V-style jumper trim.  The V angle enters through the skis' span across the
-flow, b = L |sin(beta)| + W |cos(beta)|, beta the angle between the ski axis and the
-flow in the ski plane: opening the V presents more span to the air, which is why V-style
-flies further (Meile et al. 2006; Seo et al. 2004).
+the lift of the skis well ahead of the binding, which is what lets a V-style jumper trim.  The V angle enters through the published data
+(v_angle.py): the skis' K_p is that of their span across the flow in the calibration
+posture (V_ref = 35 deg) times f(V), the lift of a ski yawed to the flow relative to V_ref
+(Virmavirta & Kivekas 2019: 1.24-2.14x from V 0 to 30; Hu, Chen & Zhang 2018: flat above
+~24 deg), with V = 2 beta from the yaw beta of each ski to its in-plane flow.  A span
+model, b = L |sin(beta)| + W |cos(beta)| (ski_span), made the lift grow 12x over the same
+range and without limit, so every optimum opened the V to its bound (docs/validation.md).
 
 Calibration.  The theory fixes how the coefficients depend on angles and geometry; five
 multipliers (potential, crossflow and friction factors, for the skis and for the body
@@ -40,6 +43,7 @@ import casadi as ca
 import numpy as np
 
 from . import air as _air
+from . import v_angle
 from .hill import HILLS as _HILLS
 
 # The default air: 0 deg C at the default hill's altitude (Okurayama, 300 m: 977.7 hPa in
@@ -168,13 +172,25 @@ def lift_slope(aspect_ratio):
     return 2 * math.pi * aspect_ratio / (2 + ca.sqrt(aspect_ratio**2 + 4))
 
 
-def ski_span(w, e, n, length, width):
-    """Span of a ski across the in-plane flow: L |sin beta| + W |cos beta|."""
+def ski_sin_yaw(w, e, n):
+    """sin(beta): the yaw of a ski (axis e, normal n) to the in-plane air flow w."""
     wt = w - ca.dot(w, n) * n
     ut = wt / (ca.sqrt(ca.sumsqr(wt)) + 1e-9)
-    cos_b = ca.dot(ut, e)
-    sin_b = ca.dot(ut, ca.cross(n, e))
-    return length * _sabs_unit(sin_b) + width * _sabs_unit(cos_b)
+    return ca.dot(ut, ca.cross(n, e))
+
+
+def ski_span(w, e, n, length, width):
+    """Span of a ski across the in-plane flow: L |sin beta| + W |cos beta|: the former
+    model of the V, kept for what scripts/validation.py sets beside the data."""
+    wt = w - ca.dot(w, n) * n
+    ut = wt / (ca.sqrt(ca.sumsqr(wt)) + 1e-9)
+    return length * _sabs_unit(ski_sin_yaw(w, e, n)) + width * _sabs_unit(ca.dot(ut, e))
+
+
+def ski_reference_span(length, width):
+    """The skis' span across the flow in the calibration posture (each ski yawed V_ref / 2)."""
+    psi = math.radians(v_angle.V_REF_DEG / 2)
+    return length * math.sin(psi) + width * math.cos(psi)
 
 
 def _sabs_unit(x):
@@ -207,8 +223,11 @@ def forces(P, V, wind, geom, coeffs: AeroCoefficients = None, rho=RHO):
         if b.startswith("ski"):
             L, W = geom["length"]["ski"], geom["ski_width"]
             A = geom["area"]["ski"]
-            span = ski_span(w, e[b], n[b], L, W)
-            kp = c.kp_ski * lift_slope(span**2 / A)
+            # The V enters through the published data (v_angle.py): the skis' normal force
+            # relative to the calibration posture, f(V), bounded where the span model grew
+            # without limit; the lift slope stays that of the calibration span.
+            kp = (c.kp_ski * lift_slope(ski_reference_span(L, W) ** 2 / A)
+                  * v_angle.factor_of_flow(ski_sin_yaw(w, e[b], n[b])))
             sep, pot = plate_force(w, w_ac, e[b], n[b], A, kp, c.kv_ski, c.cf_ski, rho)
         else:
             A = geom["area"][b]

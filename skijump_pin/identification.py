@@ -37,7 +37,7 @@ from . import aerodynamics, environment
 from .formulations import muscle_rows as mr
 from .formulations.reduced import PHYS_ROWS
 from .initial_state import RANGES, initial_state
-from .measured import ANGLES, MeasuredFlight, check_on_hill
+from .measured import ANGLES, JOINT_ANGLES, MeasuredFlight, check_on_hill
 from .model import COORDINATES
 import scipy.sparse as sp
 
@@ -343,7 +343,7 @@ class FitProblem:
         return np.clip(np.concatenate(parts), self.lbw, self.ubw)
 
     # ---- solve -----------------------------------------------------------------------
-    def solve(self, w0, progress=None, max_iter=1000, tol=1e-6, print_level=0, hessian="exact"):
+    def solve(self, w0, progress=None, max_iter=1000, tol=1e-6, print_level=0, hessian="exact", should_stop=None):
         # The exact Hessian: a least-squares fit converges in tens of its iterations where
         # L-BFGS took over 1000 (docs/identification.md).
         opts = {"ipopt.print_level": print_level, "print_time": False, "ipopt.max_iter": max_iter,
@@ -359,7 +359,7 @@ class FitProblem:
         if key not in self._solvers:  # built once: its exact Hessian takes most of a first fit's time
             self._solvers[key] = ca.nlpsol("identify", "ipopt", self.expanded(), opts)
         solver = self._solvers[key]
-        self.progress.start(progress, None)
+        self.progress.start(progress, should_stop)
         t0 = time.perf_counter()
         sol = solver(x0=w0, p=self.data, lbx=self.lbw, ubx=self.ubw, lbg=self.lbg, ubg=self.ubg)
         st = solver.stats()
@@ -419,8 +419,22 @@ def identifiability(names, values, std, cov) -> list:
 
 
 # ---- the library call ----------------------------------------------------------------------
+def unmeasured_joints(flights) -> list:
+    """Warnings: flights with positions but without every joint angle (measured.JOINT_ANGLES)."""
+    out = []
+    for f in flights:
+        missing = [a for a in JOINT_ANGLES if a not in f.angles]
+        if f.n and missing:
+            out.append(f"{f.name}: {', '.join(missing)} not measured: the fit may move "
+                       f"{'that joint' if len(missing) == 1 else 'those joints'} to follow the positions' noise, "
+                       "which biases the parameters and makes their standard errors optimistic (measured with "
+                       "2 cm noise and the arms unmeasured: cf_body 4 standard errors low; docs/identification.md)")
+    return out
+
+
 def identify(flights, jumper=None, hill: str = "okurayama", names=DEFAULT_FIT, rho=None, nodes=DEFAULT_NODES,
-             substeps=DEFAULT_SUBSTEPS, initial=None, progress=None, print_level=0) -> Identification:
+             substeps=DEFAULT_SUBSTEPS, initial=None, progress=None, print_level=0,
+             should_stop=None) -> Identification:
     """Fit `names` (FIT_NAMES) to measured flights of one jumper (anthropometry.Anthropometry,
     default the paper's) on one hill; rho the air density (default aerodynamics.RHO);
     initial: Eq. (7) overrides for the start of flights without samples."""
@@ -450,14 +464,14 @@ def identify(flights, jumper=None, hill: str = "okurayama", names=DEFAULT_FIT, r
     ref = optimise(default_request(hill=hill), print_level=0)  # the default optimum: the guess's shape
     Xref = np.hstack([ref.q, ref.v, ref.muscle_states])
     w0 = fit.guess(ref.t - ref.t[0], Xref, ref.excitations)
-    sol, stats = fit.solve(w0, progress=progress, print_level=print_level)
+    sol, stats = fit.solve(w0, progress=progress, print_level=print_level, should_stop=should_stop)
     w = np.asarray(sol["x"]).ravel()
     values = w[:fit.nth]
     t0 = time.perf_counter()
     cov = fit.covariance(sol, fit.solver)
     stats["covariance_time_s"] = time.perf_counter() - t0
     std = np.sqrt(np.clip(np.diag(cov), 0, None))
-    warnings = identifiability(fit.names, values, std, cov)
+    warnings = identifiability(fit.names, values, std, cov) + unmeasured_joints(flights)
     if not stats["success"] and stats["status"] != "Solved_To_Acceptable_Level":
         warnings.insert(0, f"the fit did not converge ({stats['status']}): the values are not a least-squares "
                            f"optimum")

@@ -139,3 +139,25 @@ def write_identification(idr, jumper, hill, out_dir, name: str) -> dict:
     write_recording(idr, hill, out / RECORDING_FILE)
     return {"identification": IDENTIFICATION_FILE, "profile": PROFILE_FILE, "figure": FIGURE_FILE,
             "recording": RECORDING_FILE}
+
+
+def run_job(request, out_dir, progress=None, should_stop=None, **_store) -> dict:
+    """Service entry point of an identification (identify_request.IdentifyRequest): fit,
+    write the files of write_identification, return the summary the service stores.  The
+    jump job's keyword arguments (warm start, store) do not apply and are ignored."""
+    from .hill import get_hill
+    from .identification import identify
+    from .jobs import resolve_air
+
+    base = request.base
+    idr = identify(list(request.flights), base.jumper, base.hill, request.fit, rho=resolve_air(base)["rho"],
+                   nodes=request.nodes, progress=progress, should_stop=should_stop)
+    files = write_identification(idr, base.jumper, get_hill(base.hill), out_dir, request.name)
+    summary = summary_dict(idr)
+    summary["kind"] = "identify"
+    summary["profile"] = profile_dict(idr, base.jumper, request.name)
+    summary["files"] = files
+    # A stopped fit (cancel, time) is not a result; Solved_To_Acceptable_Level is (as for a jump).
+    summary["solver"]["success"] = bool(idr.stats["success"]
+                                        or idr.stats["status"] == "Solved_To_Acceptable_Level")
+    return summary

@@ -408,9 +408,11 @@ def _from_result(job: _Job, earlier: Result, kind: str) -> dict:
 
 
 def _cold(job: _Job, disc: Discretisation) -> Stage:
-    """From the simulated guess; through the coarse grid when the grid is finer."""
+    """From the simulated guess, through the coarse grid when the grid is another: the
+    posture-held guess is far from any optimum, and grids coarser than the coarse one
+    often fail to leave it (docs/benchmarks.md)."""
     guess = forward_guess(job.model, job.hill, job.x0, job.u0, job.wind)
-    if job.coarse_nodes and disc.nodes * max(disc.steps) > job.coarse_nodes:
+    if job.coarse_nodes and disc.nodes * max(disc.steps) != job.coarse_nodes:
         coarse = Discretisation(nodes=job.coarse_nodes, scheme=disc.scheme, carry_end_point=disc.carry_end_point)
         cstage = job.solve(coarse, job.pack_physical(job.solver(coarse, "cold").colloc, *guess), "cold")
         if cstage.converged() and not job.out_of_budget():

@@ -8,7 +8,8 @@ noise of the measurement, and optionally the body angles and the official distan
     x, z      m, the hip (the model's base point) or the centre of mass (`point`)
     sigma_m   m, the standard deviation of each position coordinate (default 0.02:
               dGNSS of Elfmark et al. 2021 report centimetre accuracy)
-    angles    deg, optional, any of torso_pitch_deg, hip_deg, body_ski_deg, v_angle_deg
+    angles    deg, optional, any of torso_pitch_deg, shoulder_deg, hip_deg, body_ski_deg,
+              v_angle_deg
               (initial_state.RANGES says what each means), as series on the same times
     sigma_deg deg, of each angle (default 1.0)
     distance_m, sigma_distance_m
@@ -33,7 +34,12 @@ from typing import Optional
 
 import numpy as np
 
-ANGLES = ("torso_pitch_deg", "hip_deg", "body_ski_deg", "v_angle_deg")
+# The body angles a measurement may give, in the model's coordinate order (model.COORDINATES).
+ANGLES = ("torso_pitch_deg", "shoulder_deg", "hip_deg", "body_ski_deg", "v_angle_deg")
+# Joints whose angle a position fit needs measured: an unmeasured one is free to follow the
+# positions' noise (the arms move the hip about the centre of mass), which biases the fit
+# and makes its standard errors optimistic (docs/identification.md, measured).
+JOINT_ANGLES = ANGLES[1:]
 POINTS = ("hip", "com")
 MIN_SAMPLES = 10
 SIGMA_M_RANGE = (1e-4, 5.0)  # m: from a laser tracker to a rough video digitisation

@@ -485,22 +485,26 @@ def _parse_takeoff(v) -> Takeoff:
     return Takeoff(**{k: _num(x, f"takeoff.{k}", *ranges[k]) for k, x in v.items()})
 
 
+def request_object(obj: Union[dict, bytes, str]) -> Any:
+    """The payload as parsed JSON (bytes/str) or checked for size (a dict): the door's
+    first step for every request kind."""
+    if isinstance(obj, (bytes, bytearray, memoryview, str)):
+        return _loads(obj)
+    if not isinstance(obj, dict):
+        raise RequestError("$", f"request must be a JSON object, got {_tname(obj)}")
+    try:
+        size = len(json.dumps(obj, allow_nan=True, default=str).encode())
+    except (TypeError, ValueError, RecursionError):
+        raise RequestError("$", "request is not JSON-serialisable") from None
+    if size > MAX_PAYLOAD_BYTES:
+        raise RequestError("$", f"request of {size} bytes exceeds the limit of {MAX_PAYLOAD_BYTES} bytes")
+    return obj
+
+
 def parse_request(obj: Union[dict, bytes, str]) -> JumpRequest:
     """Validate a request (a dict, or its JSON as bytes/str) into a ``JumpRequest``."""
-    if isinstance(obj, (bytes, bytearray, memoryview, str)):
-        obj = _loads(obj)
-    elif isinstance(obj, dict):
-        try:
-            size = len(json.dumps(obj, allow_nan=True, default=str).encode())
-        except (TypeError, ValueError, RecursionError):
-            raise RequestError("$", "request is not JSON-serialisable") from None
-        if size > MAX_PAYLOAD_BYTES:
-            raise RequestError("$", f"request of {size} bytes exceeds the limit of {MAX_PAYLOAD_BYTES} bytes")
-    else:
-        raise RequestError("$", f"request must be a JSON object, got {_tname(obj)}")
-    obj = _obj(obj, "", {"jumper", "hill", "wind", "settings", "request_id", "warm_start", "air", "takeoff",
-                         "profile", "uncertainty"},
-               required=("jumper", "hill"))
+    obj = _obj(request_object(obj), "", {"jumper", "hill", "wind", "settings", "request_id", "warm_start", "air",
+                                         "takeoff", "profile", "uncertainty"}, required=("jumper", "hill"))
     rid = obj.get("request_id")
     if rid is not None and (not isinstance(rid, str) or not REQUEST_ID_RE.fullmatch(rid)):
         raise RequestError("request_id", "must be a string of 1..64 characters of [A-Za-z0-9_.-] "

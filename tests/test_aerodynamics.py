@@ -47,6 +47,22 @@ def test_wider_v_angle_raises_lift(model, fn):
     assert all(b > a for a, b in zip(lifts, lifts[1:]))
 
 
+def _ski_force(fn, model, v_deg, alpha=30.0):
+    q, v = aero.reference_state(model, alpha, posture_deg={"v_angle": v_deg})
+    F = np.asarray(fn(q, v, [0.0, 0.0])[1])
+    return float(np.linalg.norm(F[:, 3:].sum(axis=1)))
+
+
+def test_v_angle_gain_follows_the_published_data(model, fn):
+    """Issue 17 item 4: above ~24 deg the whole jumper changes little with V (Hu, Chen &
+    Zhang 2018) and an isolated ski gains 1.24-2.14x from V 0 to 30 (Virmavirta & Kivekas
+    2019, v_angle.py): the skis' force at V 45 is within 2 % of V 35's, at V 0 0.4-0.85 of it
+    (the span model it replaced gave 12x and kept growing)."""
+    f35 = _ski_force(fn, model, 35.0)
+    assert _ski_force(fn, model, 45.0) == pytest.approx(f35, rel=0.02)
+    assert 0.4 < _ski_force(fn, model, 0.0) / f35 < 0.85
+
+
 def test_forces_symmetric(model, fn):
     rng = np.random.default_rng(0)
     for _ in range(20):

@@ -13,7 +13,7 @@ from skijump_pin.cli_request import request_dict
 from skijump_pin.hill import get_hill
 from skijump_pin.identification import DEFAULT_FIT, identify, synthetic_flight
 from skijump_pin.jobs import _model, default_request, optimise
-from skijump_pin.measured import (MeasuredFlight, MeasurementError, check_on_hill, flight_from_dict, read_csv,
+from skijump_pin.measured import (ANGLES, MeasuredFlight, MeasurementError, check_on_hill, flight_from_dict, read_csv,
                                   read_flights, write_csv)
 from skijump_pin.request import PROFILE_COEFFICIENTS, RequestError, parse_request
 
@@ -72,7 +72,7 @@ def test_the_example_file_is_a_valid_flight():
     ex = Path(__file__).resolve().parents[1] / "examples" / "measured_flight.csv"
     (f,) = read_flights(ex)
     check_on_hill(f, get_hill("okurayama"))
-    assert f.n >= 30 and set(f.angles) == {"torso_pitch_deg", "hip_deg", "body_ski_deg", "v_angle_deg"}
+    assert f.n >= 30 and set(f.angles) == set(ANGLES)
 
 
 def _profile(jumper=None, **params):
@@ -142,10 +142,9 @@ def test_a_noise_free_flight_is_recovered(athlete):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="measured (docs/identification.md): with 2 cm noise the fit is nonlinear "
-                                       "in the data (re-solves respond asymmetrically to +-0.3 sigma); cf_body "
-                                       "lands 4 standard errors low for seed 2")
 def test_synthetic_flights_are_recovered_within_two_standard_errors(athlete):
+    """With every body angle measured (the arms too: docs/identification.md measured that an
+    unmeasured arm angle follows the positions' noise and biases the fit by up to 4.5 SE)."""
     times = np.arange(0.0, athlete.t[-1] - athlete.t[0], 0.1)
     for seed in (0, 1, 2):
         fl = synthetic_flight(athlete, times, noise_m=0.02, noise_deg=1.0, seed=seed)
@@ -196,3 +195,56 @@ def test_uncertainty_requests_are_checked_and_hashed():
     assert e.value.field == "uncertainty.std.gusts"
     with pytest.raises(RequestError, match="uncertainty.std.rho"):
         parse_request({**d, "uncertainty": {"std": {"rho": 5.0}}})
+
+
+def _identify_payload(**change):
+    return {"kind": "identify", "jumper": {"mass": 70, "height": 1.84}, "hill": "okurayama",
+            "flights": [GOOD], **change}
+
+
+@pytest.mark.parametrize("change, field", [
+    ({"kind": "fit"}, "kind"),
+    ({"flights": []}, "flights"),
+    ({"flights": [GOOD] * 11}, "flights"),
+    ({"flights": [{**GOOD, "x": [float("nan")] + GOOD["x"][1:]}]}, "flights[0].x[0]"),
+    ({"flights": [{**GOOD, "z": (np.array(GOOD["z"]) - 30.0).tolist()}]}, "flights[0]"),
+    ({"fit": ["kp_ski", "kp_ski"]}, "fit"),
+    ({"fit": ["lift"]}, "fit"),
+    ({"nodes": 5}, "nodes"),
+    ({"hill": {"K": 120, "HS": 134, "P": 100, "alpha_deg": 11, "s": 3.3, "beta_P_deg": 37, "beta_L_deg": 34,
+               "h_n": 0.575}}, "hill"),
+    ({"name": "../x"}, "name"),
+    ({"jumper": {"mass": 500, "height": 1.84}}, "jumper.mass"),
+    ({"settings": {"time_limit_s": 0}}, "settings.time_limit_s"),
+    ({"colour": 1}, "colour"),
+])
+def test_bad_identify_requests_name_the_field(change, field):
+    from skijump_pin.identify_request import parse_service_request
+
+    with pytest.raises(RequestError) as ei:
+        parse_service_request(_identify_payload(**change))
+    assert ei.value.field == field, (ei.value.field, ei.value.message)
+
+
+def test_an_identify_request_round_trips_and_hashes():
+    from skijump_pin.identify_request import IdentifyRequest, parse_service_request
+
+    r = parse_service_request(json.dumps(_identify_payload(request_id="fit-1", air={"rho": 1.2})))
+    assert isinstance(r, IdentifyRequest) and r.fit == DEFAULT_FIT and r.request_id == "fit-1"
+    again = parse_service_request(r.to_dict())
+    assert again.hash == r.hash and again.canonical_json() == r.canonical_json()
+    assert parse_service_request(_identify_payload(fit=["kp_ski"])).hash != r.hash
+    # Without a kind (or "jump") it is a jump request, as before.
+    assert parse_service_request(default_request().to_dict()).hash == default_request().hash
+    assert parse_service_request({**default_request().to_dict(), "kind": "jump"}).hash == default_request().hash
+
+
+def test_flights_without_every_joint_angle_are_flagged():
+    from skijump_pin.identification import unmeasured_joints
+
+    four = flight_from_dict({**GOOD, "angles": {a: [10.0] * len(T) for a in ANGLES if a != "shoulder_deg"}})
+    assert len(unmeasured_joints([four])) == 1 and "shoulder_deg" in unmeasured_joints([four])[0]
+    every = flight_from_dict({**GOOD, "angles": {a: [10.0] * len(T) for a in ANGLES}})
+    assert unmeasured_joints([every]) == []
+    # A distance alone has no positions to follow: no such warning (the identifiability one instead).
+    assert unmeasured_joints([MeasuredFlight(t=np.zeros(0), x=np.zeros(0), z=np.zeros(0), distance_m=110.0)]) == []

@@ -282,7 +282,8 @@ def test_warm_start_from_an_earlier_result(tmp_path, calm):
     calm.save(tmp_path)
     warm = optimise(default_request(settings=Settings(nodes=FAST, **UNIFORM)), print_level=0,
                     warm_start=Result.load(tmp_path))
-    assert calm.solver["start"] == "cold" and calm.solver["started_from"]["kind"] == "cold"
+    # From the simulation: through the coarse grid (another than FAST), so its last stage is warm.
+    assert calm.solver["start"] == "warm" and calm.solver["started_from"]["kind"] == "cold"
     assert warm.solver["status"] in OK and warm.solver["start"] == "neighbour" and warm.solver["iterations"] <= 3
     assert warm.jump_length == pytest.approx(calm.jump_length, abs=0.05)
     (tmp_path / "solution.npz").unlink()
@@ -323,10 +324,11 @@ def test_impossible_settings_are_refused(settings, field):
 
 
 def test_unsolvable_problem_returns_status_not_exception():
-    # Two iterations cannot solve it: the result carries the status and diagnostics.
+    # Two iterations cannot solve it: the result carries the status and diagnostics.  They
+    # are the job's budget: the coarse stage spends them, the 11-node stage gets none.
     r = optimise(default_request(settings=Settings(nodes=11, max_iter=2)), print_level=0)
     assert r.solver["status"] == "Maximum_Iterations_Exceeded" and not r.solver["success"]
-    assert r.solver["iterations"] == 2 and len(r.iterations) >= 2
+    assert r.solver["iterations"] <= 2 and len(r.iterations) >= 2
     assert np.isfinite(r.jump_length)
 
 

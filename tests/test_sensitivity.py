@@ -8,7 +8,13 @@ with the job's default tolerance (1e-5, L-BFGS) a re-solve's length scatters by 
 which is 1 % of the difference over a 0.125 m/s step.  The steps were chosen from a
 convergence study (h and h/2 agree to < 0.7 % for length and flight time, < 0.7 % for the
 landing speed with these re-solves; larger steps leave the linear range: wind_w at
-0.5 m/s is 7.6 % off, equipment mass at 1 kg 10 %).
+0.5 m/s is 7.6 % off, equipment mass at 1 kg 10 %).  Body mass since the V followed the
+data (v_angle.py): its re-solves scatter by ~3 cm of length, so steps of 0.0625-0.5 kg gave
+central differences of -2.22..-2.49 m/kg around the NLP's -2.38; 1 kg gives -2.35 (one-sided
+-2.55 / -2.14).  Its landing-speed derivative is nearly zero (-0.026 m/s per kg) and the
+one-sided differences straddle zero (-0.035 / +0.007): where they differ by more than half
+the central value, the finite difference does not resolve the derivative, and the test
+asks only that the NLP's value lie within their spread.
 """
 from __future__ import annotations
 
@@ -26,7 +32,7 @@ NODES = 26
 # Re-solves for the finite differences: accurate enough that the difference is the
 # derivative, not the solver's tolerance (module docstring).
 TIGHT = {"hessian": "exact", "tol": 1e-8, "acceptable_tol": 1e-7}
-FD_STEPS = {"wind_u": 0.125, "wind_w": 0.0625, "body_mass": 0.25, "rho": 0.005}  # m/s, m/s, kg, kg/m^3
+FD_STEPS = {"wind_u": 0.125, "wind_w": 0.0625, "body_mass": 1.0, "rho": 0.005}  # m/s, m/s, kg, kg/m^3
 REL_TOL = 0.05  # the issue's 5 %
 
 
@@ -139,9 +145,15 @@ def test_sensitivities_agree_with_finite_differences_of_resolves(base, name):
         assert r.solver["success"], r.solver["status"]
         ends.append(outputs(r))
     fd = (ends[0] - ends[1]) / (2 * h)
+    fwd, bwd = (ends[0] - outputs(res)) / h, (outputs(res) - ends[1]) / h
     nlp = np.array([sens["parameters"][name]["derivatives"][o]["value"] for o in S.OUTPUTS])
     rel = np.abs(nlp - fd) / np.abs(fd)
-    assert np.all(rel < REL_TOL), f"{name}: NLP {nlp}, FD {fd}, relative difference {rel}"
+    resolved = np.abs(fwd - bwd) < 0.5 * np.abs(fd)  # module docstring
+    assert resolved[0], f"{name}: the length's finite difference is not resolved: {fwd[0]} / {bwd[0]}"
+    spread = np.abs(fwd - bwd) / 2
+    within = (nlp >= np.minimum(fwd, bwd) - spread) & (nlp <= np.maximum(fwd, bwd) + spread)
+    ok = np.where(resolved, rel < REL_TOL, within)
+    assert np.all(ok), f"{name}: NLP {nlp}, FD {fd} (one-sided {fwd} / {bwd}), relative difference {rel}"
 
 
 @pytest.mark.slow

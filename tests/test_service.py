@@ -187,10 +187,57 @@ def test_an_athlete_profile_goes_through_the_service(service):
     assert ei.value.code == "invalid_request" and ei.value.field == "profile.jumper"
 
 
+@pytest.mark.slow
+def test_an_identification_goes_through_the_service(service):
+    """The request kind "identify": a measured flight in, the fit, its files and an athlete
+    profile out; the profile then goes back in as a jump request's."""
+    import numpy as np
+
+    from skijump_pin.identification import DEFAULT_FIT, synthetic_flight
+    from skijump_pin.jobs import default_request, optimise
+
+    srv, ep, c = service
+    d = default_request().to_dict()
+    d["settings"].update(nodes=26)
+    r = optimise(parse_request(d), print_level=0)
+    times = np.arange(0.0, r.t[-1] - r.t[0], 0.1)
+    flight = synthetic_flight(r, times, seed=3, name="jump1").to_dict()
+    events = []
+    res = c.request_jump({"kind": "identify", "jumper": d["jumper"], "hill": "okurayama", "flights": [flight],
+                          "nodes": 26, "name": "athlete-B", "request_id": "fit-1"},
+                         on_progress=events.append, timeout=600)
+    assert res["kind"] == "identify" and res["request_id"] == "fit-1" and res["success"], res["status"]
+    assert any(e.get("event") == "iteration" for e in events)
+    s = res["summary"]
+    assert [p["name"] for p in s["parameters"]] == list(DEFAULT_FIT)
+    assert all(p["std"] > 0 for p in s["parameters"])
+    assert {"identification.json", "profile.json", "fit.png", "fit.rrd"} <= set(res["files"])
+    assert len(c.fetch(res["job_id"], "fit.rrd")) > 1000
+    listed = {m["job_id"]: m for m in c.list_results()}
+    assert listed[res["job_id"]]["kind"] == "identify"
+    prof = json.loads(c.fetch(res["job_id"], "profile.json"))
+    assert prof == s["profile"] and prof["name"] == "athlete-B"
+    jump = c.request_jump({**req(), "profile": prof}, timeout=300)
+    assert jump["success"] and jump["summary"]["conditions"]["profile"]["parameters"] == prof["parameters"]
+
+
+def test_bad_identify_requests_get_structured_errors(service):
+    srv, ep, c = service
+    good = {"kind": "identify", "jumper": {"mass": 70, "height": 1.84}, "hill": "okurayama",
+            "flights": [{"t": [0.1 * i for i in range(20)], "x": [10.7 + 2.6 * i for i in range(20)],
+                         "z": [-2.3 - 0.7 * i for i in range(20)]}]}
+    for change, field in (({"kind": "train"}, "kind"), ({"fit": ["lift"]}, "fit"), ({"flights": "x"}, "flights"),
+                          ({"flights": [{**good["flights"][0], "t": [0.0] * 20}]}, "flights[0].t")):
+        with pytest.raises(ServiceError) as ei:
+            c.request_jump({**good, **change}, timeout=5)
+        assert ei.value.code == "invalid_request" and ei.value.field == field, (change, ei.value.field,
+                                                                                ei.value.message)
+
+
 def test_warm_start_from_a_stored_result(service):
     srv, ep, c = service
     cold = c.request_jump(req(), timeout=300)  # stored by the round trip, or solved now
-    assert cold["success"] and cold["summary"]["solver"]["start"] == "cold"
+    assert cold["success"] and cold["summary"]["solver"]["started_from"]["kind"] == "cold"
     # The same problem from its stored optimum: the solver restarts from its primal-dual
     # solution on the result's grid.
     warm = c.request_jump(req(warm_start=cold["job_id"]), timeout=300)

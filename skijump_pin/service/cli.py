@@ -92,7 +92,13 @@ def cmd_request(args) -> int:
         s = res.get("summary", {})
         print(f"job {res['job_id']}  ({'from the store' if res['cached'] else 'solved'} by {res['server_id']})")
         print(f"  status       {res.get('status')}")
-        print(f"  jump length  {res.get('jump_length')}")
+        if res.get("kind") == "identify":
+            for p in s.get("parameters", []):
+                print(f"  {p['name']:<12} {p['value']:.4f} +- {p['std']:.4f}")
+            for w in s.get("warnings", []):
+                print(f"  warning      {w}")
+        else:
+            print(f"  jump length  {res.get('jump_length')}")
         for k in ("flight_time", "landing_speed"):
             if k in s:
                 print(f"  {k:<12} {s[k]}")
@@ -208,7 +214,8 @@ def add_cli(subparsers) -> None:
     _zenoh_args(pr, "tcp/0.0.0.0:7447")
     pr.set_defaults(func=cmd_router)
 
-    pq = subparsers.add_parser("request", help="request an optimised jump from the service")
+    pq = subparsers.add_parser("request", help="request an optimised jump (or, with --file, any request kind: "
+                                               "an identification) from the service")
     _zenoh_args(pq)
     pq.add_argument("--file", default=None, help="request JSON file ('-' for stdin) instead of the options")
     add_request_args(pq)  # the same options as `skijump optimise`: one door for settings

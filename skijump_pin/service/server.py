@@ -39,7 +39,8 @@ from typing import Optional
 
 import zenoh
 
-from skijump_pin.request import MAX_PAYLOAD_BYTES, RequestError, parse_request
+from skijump_pin.identify_request import parse_service_request
+from skijump_pin.request import MAX_PAYLOAD_BYTES, RequestError
 
 from .store import JOB_ID_RE, Store, dumps, new_job_id
 from .worker import DEFAULT_JOB, WorkerProcess
@@ -350,7 +351,8 @@ class Server:
     def _result_payload(self, meta, w: Waiter, cached: bool) -> bytes:
         p = self.cfg.prefix
         return dumps({
-            "ok": True, "type": "result", "job_id": meta["job_id"], "request_id": w.request_id,
+            "ok": True, "type": "result", "kind": meta.get("kind", "jump"), "job_id": meta["job_id"],
+            "request_id": w.request_id,
             "cached": cached, "server_id": self.cfg.server_id, "success": meta["success"],
             "status": meta["status"], "jump_length": meta.get("jump_length"),
             "summary": meta["summary"], "files": meta["files"],
@@ -379,7 +381,8 @@ class Server:
         timing = {"queued_s": job.t_started - job.t_queued, "solve_s": now - job.t_started}
         meta = self.store.commit(job.job_id, job.req.canonical_json(), job.hash,
                                  summary if isinstance(summary, dict) else {"value": summary},
-                                 {"server_id": self.cfg.server_id, "timing": timing})
+                                 {"server_id": self.cfg.server_id, "timing": timing,
+                                  "kind": getattr(job.req, "kind", "jump")})
         # Stored (and fsynced) before any reply is sent.
         self._publish(job.job_id, {"event": "finished", "job_id": job.job_id, "success": meta["success"]})
         for w in self._detach(job):
@@ -401,7 +404,7 @@ class Server:
             if not raw:
                 raise RequestError("$", "empty payload: the request is a JSON object")
             rid = _peek_request_id(raw)
-            req = parse_request(raw)
+            req = parse_service_request(raw)
         except RequestError as e:
             self._finish_query(query, _err("invalid_request", e.message, field=e.field, request_id=rid), False)
             return

@@ -155,5 +155,7 @@ class Store:
     def list(self) -> list[dict]:
         with self._lock:
             metas = list(self._meta.values())
-        keys = ("job_id", "created_unix", "success", "status", "jump_length", "files", "server_id", "request_hash")
-        return sorted(({k: m.get(k) for k in keys} for m in metas), key=lambda m: m["created_unix"] or 0)
+        keys = ("job_id", "kind", "created_unix", "success", "status", "jump_length", "files", "server_id",
+                "request_hash")
+        # Results stored before identifications had no kind: they are jumps.
+        return sorted(({k: m.get(k, "jump" if k == "kind" else None) for k in keys} for m in metas), key=lambda m: m["created_unix"] or 0)

@@ -21,6 +21,7 @@ import traceback
 from pathlib import Path
 
 DEFAULT_JOB = "skijump_pin.jobs:run_job"
+IDENTIFY_JOB = "skijump_pin.identification_files:run_job"  # requests of kind "identify"
 CTX = mp.get_context("spawn")
 
 
@@ -34,9 +35,9 @@ def load_job(path: str):
 
 def worker_main(conn, stop, job_path: str) -> None:  # runs in the child process
     os.environ.setdefault("CI", "1")  # rerun: no analytics notice from a service
-    from skijump_pin.request import parse_request
+    from skijump_pin.identify_request import parse_service_request
 
-    fn = load_job(job_path)
+    fns = {"jump": load_job(job_path), "identify": load_job(IDENTIFY_JOB)}
     conn.send(("ready", os.getpid()))
     while True:
         try:
@@ -56,7 +57,8 @@ def worker_main(conn, stop, job_path: str) -> None:  # runs in the child process
             conn.send(("progress", job_id, dict(d)))
 
         try:
-            req = parse_request(req_dict)
+            req = parse_service_request(req_dict)
+            fn = fns[getattr(req, "kind", "jump")]
             # warm_dir: the stored result the request's warm_start names (resolved by the server)
             # store_dir: the server's stored results, the nearest of which starts the solve
             kw = {"warm_start": Path(warm_dir)} if warm_dir else {}
