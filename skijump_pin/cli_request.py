@@ -7,6 +7,7 @@ import argparse
 import json
 
 from .anthropometry import Anthropometry
+from .bodies import BODIES_RANGE, DEFAULT_BODIES
 from .request import (DEFAULT_MAX_ITER, DEFAULT_NODES, DEFAULT_REFINE_TOL, DEFAULT_SUBSTEPS, DEFAULT_TIME_LIMIT,
                       DEFAULT_WEIGHT_EFFORT, DEFAULT_WEIGHT_LENGTH, DEFAULT_WEIGHT_SMOOTH, SCHEMES, TIME_LIMIT_RANGE,
                       Settings, parse_request)
@@ -28,6 +29,9 @@ def add_request_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--hill", default="okurayama", help="named hill (okurayama, okurayama_k120)")
     p.add_argument("--wind-u", type=float, default=0.0, help="wind along the hill x axis, m/s (> 0 tailwind)")
     p.add_argument("--wind-w", type=float, default=0.0, help="vertical wind, m/s (> 0 up)")
+    p.add_argument("--bodies", type=int, default=DEFAULT_BODIES,
+                   help=f"rigid bodies of the jumper model, {BODIES_RANGE[0]}..{BODIES_RANGE[1]} (default "
+                        f"{DEFAULT_BODIES}; fewer lock joints, 0 is a point mass: docs/variants.md)")
     p.add_argument("--nodes", type=int, default=DEFAULT_NODES,
                    help=f"collocation points (default {DEFAULT_NODES}, the paper's)")
     p.add_argument("--scheme", default=Settings().scheme, help=f"one of {', '.join(SCHEMES)} (default {Settings().scheme})")
@@ -98,6 +102,8 @@ def request_dict(args) -> dict:
     if args.ski_length is not None:
         jumper["ski_length"] = args.ski_length
     d = {"jumper": jumper, "hill": args.hill, "wind": {"u": args.wind_u, "w": args.wind_w}, "settings": settings}
+    if getattr(args, "bodies", DEFAULT_BODIES) != DEFAULT_BODIES:
+        d["bodies"] = args.bodies
     if getattr(args, "profile", None):
         d["profile"] = read_profile(args.profile)
     if getattr(args, "std", None):

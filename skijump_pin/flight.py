@@ -36,6 +36,9 @@ class FlightOptions:
     # multipliers: an athlete profile's aerodynamics and body parameters (the wind stays
     # the input); None: this jumper's, at rho.
     env: tuple | None = None
+    # Indices of the joints locked at their reference angles (bodies.py): their reference
+    # models frozen, so the NDI holds them (the replay of a variant with fewer bodies).
+    locked: tuple = ()
 
 
 def dynamics(model, opts: FlightOptions = FlightOptions(), joints=None, decoupled=True) -> ca.Function:
@@ -59,6 +62,7 @@ def dynamics(model, opts: FlightOptions = FlightOptions(), joints=None, decouple
     b = h - Q
     if opts.control:
         mdot, r, rd, rdd, _ = muscles.reference_rhs(joints, m, u)
+        mdot, rdd = muscles.lock(opts.locked, mdot, rdd)
         nu = ndi.pseudo_control(r, rd, rdd, q[3:], v[3:], opts.k_p, opts.k_d)
         law = ndi.decoupled_acceleration if decoupled else ndi.closed_loop_acceleration
         a, tau = law(M, b, nu)

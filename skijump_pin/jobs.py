@@ -30,6 +30,7 @@ import numpy as np
 
 from . import environment, flight
 from .anthropometry import Anthropometry, total_mass
+from .bodies import DEFAULT_BODIES, POINT_MASS, locked_indices
 from .hill import get_hill
 from .initial_state import EQ7, eq7_fields
 from .mesh import refined_mesh
@@ -39,7 +40,7 @@ from .request import MAX_ITER_RANGE, TIME_LIMIT_RANGE, JumpRequest, Settings, Wi
 from .results import SUMMARY_FILE, TIMESERIES_FILE, Result, jsonable, landing_metrics, summary_table
 from .air import DEFAULT_TEMPERATURE_C
 from .air import conditions as air_conditions
-from .simulate import T0, Simulator, default_initial_x, interval_errors, replay_check, takeoff_to_t0
+from .simulate import T0, Simulator, default_initial_x, interval_errors, locked_start, replay_check, takeoff_to_t0
 from .solutions import NOMINAL_DIR, SOLUTION_FILE, StoredSolution, nearest
 from .solver import Solver, SolverSettings
 from .transcription import SUBSTEPS_MAX, Collocation, Discretisation
@@ -120,10 +121,13 @@ def request_params(request: JumpRequest, x0=None) -> dict:
 def problem_key(problem: FlightProblem, colloc: Collocation) -> dict:
     """What a stored solution must match to start this problem (solutions.KEY_FIELDS)."""
     d = colloc.disc
-    return {"formulation": problem.settings.formulation, "activation_margin": problem.settings.activation_margin,
-            "scheme": d.scheme, "nodes": d.nodes, "substeps": d.substeps, "mesh": list(d.steps),
-            "carry_end_point": d.carry_end_point, "hill": repr(problem.hill.data),
-            "structure": problem.model.structure_key, "nw": colloc.nw, "ng": colloc.ng}
+    key = {"formulation": problem.settings.formulation, "activation_margin": problem.settings.activation_margin,
+           "scheme": d.scheme, "nodes": d.nodes, "substeps": d.substeps, "mesh": list(d.steps),
+           "carry_end_point": d.carry_end_point, "hill": repr(problem.hill.data),
+           "structure": problem.model.structure_key, "nw": colloc.nw, "ng": colloc.ng}
+    if problem.settings.bodies != DEFAULT_BODIES:  # absent = 4: the optima stored before it still fit
+        key["bodies"] = problem.settings.bodies
+    return key
 
 
 def local_errors(stage: Stage, sim: Simulator, wind) -> np.ndarray:
@@ -137,9 +141,10 @@ def local_errors(stage: Stage, sim: Simulator, wind) -> np.ndarray:
     return np.max(np.abs(E), axis=1)
 
 
-def forward_guess(model, hill, x0, u0, wind):
-    """Initial guess: the jump with the initial posture held (forward simulation)."""
-    sim = Simulator(model, hill)
+def forward_guess(model, hill, x0, u0, wind, locked=()):
+    """Initial guess: the jump with the initial posture held (forward simulation); the
+    joints `locked` (bodies.py) held by the NDI."""
+    sim = Simulator(model, hill, flight.FlightOptions(locked=tuple(locked)))
     s = sim.run(x0, np.array([T0, T0 + 8.0]), u0[None, :], wind)
     return s.t - T0, s.x, np.repeat(u0[None, :], len(s.t), axis=0), float(s.t[-1] - T0)
 
@@ -167,6 +172,8 @@ class _Job:
         self.hill = get_hill(request.hill)
         if problem.formulation not in JOB_FORMULATIONS:
             raise ValueError(f"formulation must be one of {', '.join(JOB_FORMULATIONS)}, got {problem.formulation!r}")
+        problem = replace(problem, bodies=request.bodies)  # the request says which variant
+        self.locked = locked_indices(request.bodies)
         self.problem = _problem(self.model.structure_key, request.hill, problem)
         self.wind = (request.wind.u, request.wind.w)
         self.air = resolve_air(request)
@@ -176,13 +183,14 @@ class _Job:
             self.env = environment.with_parameters(self.model, self.env, request.profile.values())
             self.profile = request.profile.to_dict()
         self.sim = _simulator(request.jumper, request.hill, self.air["rho"],
-                              None if request.profile is None else tuple(self.env))
+                              None if request.profile is None else tuple(self.env), self.locked)
         self.takeoff = None
         if request.takeoff is not None:  # the coach's take-off, flown to t0 with the posture held
             self.x0, self.u0, edge = takeoff_to_t0(self.sim, request.takeoff, self.wind)
             self.takeoff = {**dataclasses.asdict(request.takeoff), "state_at_edge": edge, "state_at_t0": self.x0}
         else:
             self.x0, self.u0 = default_initial_x(dict(request.settings.initial))
+        self.x0, self.u0 = locked_start(self.x0, self.u0, self.locked)
         self.weights = _weights(request.settings)
         self.p = self.problem.parameters(self.x0, self.env, self.weights)
         self.print_level, self.store, self.solver_extra = print_level, store, solver_extra
@@ -256,7 +264,12 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
     solver: solver.SolverSettings fields (e.g. hessian).
     store: folders of earlier results (each with solution.npz) to start from the nearest
     of; use_nominal: whether the shipped default optimum may start the solve;
-    coarse_nodes: the grid of the first stage from the simulation (0: none)."""
+    coarse_nodes: the grid of the first stage from the simulation (0: none).
+    request.bodies picks the variant (bodies.py): 1..3 lock joints of this problem, 0 is
+    the point mass (point_mass_job.py)."""
+    if request.bodies == POINT_MASS:
+        from .point_mass_job import optimise_point_mass
+        return optimise_point_mass(request, print_level=print_level)
     job = _Job(request, progress, should_stop, print_level, store, problem or ProblemSettings(),
                discretisation or {}, solver or {}, use_nominal)
     job.coarse_nodes = coarse_nodes
@@ -409,7 +422,7 @@ def _from_result(job: _Job, earlier: Result, kind: str) -> dict:
 
 def _cold(job: _Job, disc: Discretisation) -> Stage:
     """From the simulated guess; through the coarse grid when the grid is finer."""
-    guess = forward_guess(job.model, job.hill, job.x0, job.u0, job.wind)
+    guess = forward_guess(job.model, job.hill, job.x0, job.u0, job.wind, job.locked)
     if job.coarse_nodes and disc.nodes * max(disc.steps) > job.coarse_nodes:
         coarse = Discretisation(nodes=job.coarse_nodes, scheme=disc.scheme, carry_end_point=disc.carry_end_point)
         cstage = job.solve(coarse, job.pack_physical(job.solver(coarse, "cold").colloc, *guess), "cold")
@@ -463,9 +476,10 @@ def _refinement_report(tol, uniform: Stage, mesh, errors, refined: Stage) -> dic
 
 
 @functools.lru_cache(maxsize=8)
-def _simulator(a: Anthropometry, hill_key, rho: float, env: tuple | None = None) -> Simulator:
-    """The replay's integrator; env: a profile's environment (flight.FlightOptions.env)."""
-    return Simulator(_model(a), get_hill(hill_key), flight.FlightOptions(rho=rho, env=env))
+def _simulator(a: Anthropometry, hill_key, rho: float, env: tuple | None = None, locked: tuple = ()) -> Simulator:
+    """The replay's integrator; env: a profile's environment (flight.FlightOptions.env);
+    locked: the variant's locked joints (bodies.py), so the replay flies the same model."""
+    return Simulator(_model(a), get_hill(hill_key), flight.FlightOptions(rho=rho, env=env, locked=locked))
 
 
 def make_result(model, hill, request: JumpRequest, stage: Stage, stats: dict, iterations, rho: float) -> Result:
@@ -473,7 +487,8 @@ def make_result(model, hill, request: JumpRequest, stage: Stage, stats: dict, it
     import casadi as ca
 
     wind = np.array([request.wind.u, request.wind.w])
-    F = flight.dynamics(model, flight.FlightOptions(rho=rho))
+    # The locked joints' torques are the constraint torques that hold them (bodies.py).
+    F = flight.dynamics(model, flight.FlightOptions(rho=rho, locked=locked_indices(request.bodies)))
     X = stage.physical()
     U = stage.traj["U_states"]
     N = len(X)
@@ -501,7 +516,7 @@ def make_result(model, hill, request: JumpRequest, stage: Stage, stats: dict, it
         wind={"u": float(wind[0]), "w": float(wind[1])},
         settings={"nodes": d.nodes, "scheme": d.scheme, "substeps": d.substeps,
                   "mesh": list(d.mesh) if d.mesh is not None else None,
-                  "formulation": stage.colloc.problem.settings.formulation,
+                  "formulation": stage.colloc.problem.settings.formulation, "bodies": request.bodies,
                   "weights": {"length": w.length, "effort": w.effort, "smooth": w.smooth},
                   "tol": stats.get("tol"), "initial": dict(request.settings.initial)},
         solver=stats, iterations=iterations, where=lm["where"])

@@ -531,6 +531,18 @@ def reference_rhs(joints: Sequence[JointReference], state, u):
     return _stack(sd_all), _stack(r), _stack(rd), _stack(rdd), _stack(F)
 
 
+def lock(locked, state_dot, r_ddot):
+    """A locked joint's reference model (indices `locked` into the joints): its state
+    frozen (derivative 0) and its reference acceleration 0, so the NDI holds the joint
+    at its reference angle whatever the muscles would do (bodies.py, the variants with
+    fewer bodies).  CasADi column vectors in and out (reference_rhs's)."""
+    if not locked:
+        return state_dot, r_ddot
+    keep_s = [0.0 if i // MUSCLE_STATES_PER_JOINT in locked else 1.0 for i in range(state_dot.shape[0])]
+    keep_r = [0.0 if j in locked else 1.0 for j in range(r_ddot.shape[0])]
+    return state_dot * ca.DM(keep_s), r_ddot * ca.DM(keep_r)
+
+
 def reference_function(joints: Sequence[JointReference] | None = None, sym=ca.SX) -> ca.Function:
     """CasADi Function 'muscle_reference'(x[6n], u[2n]) -> (xdot, r, r_dot, r_ddot, F)."""
     joints = DEFAULT_JOINTS if joints is None else joints

@@ -288,7 +288,8 @@ def optimal_schedule(x0, pm: PointMass, hill, nodes: int = 61, alpha_range=ALPHA
     out = Flight(T0 + t, Xv, alpha, flight_time=T0 + Tv, status=status, **_landing(hill, pm, Xv[-1]))
     # Check: the schedule replayed by the integrator (alpha linear between the nodes).
     replay = fly(x0, lambda s: float(np.interp(s, t, alpha)), pm, hill)
-    out.extra = {"replay_length": replay.jump_length, "iterations": int(opti.stats()["iter_count"])}
+    out.extra = {"replay_length": replay.jump_length, "iterations": int(opti.stats()["iter_count"]),
+                 "return_status": str(opti.stats().get("return_status"))}
     return out
 
 

@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 
 from . import aerodynamics, environment, flight
+from .bodies import DEFAULT_BODIES, LOCKED
 from .formulations import FORMULATIONS, build_formulation
 from .request import DEFAULT_WEIGHT_EFFORT, DEFAULT_WEIGHT_LENGTH, DEFAULT_WEIGHT_SMOOTH, WEIGHT_MAX
 
@@ -48,6 +49,9 @@ class ProblemSettings:
     weighting."""
     formulation: str = "reduced"
     activation_margin: float = 0.5
+    # The jumper's number of rigid bodies (bodies.py: 1..3 lock joints of the four-body
+    # model; the point mass, 0, is no FlightProblem: point_mass.py).
+    bodies: int = DEFAULT_BODIES
 
     def __post_init__(self):
         if self.formulation not in FORMULATIONS:
@@ -55,6 +59,9 @@ class ProblemSettings:
         m = self.activation_margin
         if isinstance(m, bool) or not isinstance(m, (int, float)) or not 0 <= m <= 1:
             raise ValueError(f"activation_margin must be a number in 0..1, got {m!r}")
+        if isinstance(self.bodies, bool) or self.bodies not in LOCKED:
+            raise ValueError(f"bodies must be an integer in {min(LOCKED)}..{max(LOCKED)} for a flight problem, "
+                             f"got {self.bodies!r}")
 
 
 @dataclass(frozen=True)
@@ -81,7 +88,8 @@ class FlightProblem:
     def __init__(self, model, hill, settings: ProblemSettings = ProblemSettings()):
         self.model, self.hill, self.settings = model, hill, settings
         self.aero = aerodynamics.aero_env_function(model)
-        self.form = build_formulation(settings.formulation, model, self.aero, settings.activation_margin)
+        self.form = build_formulation(settings.formulation, model, self.aero, settings.activation_margin,
+                                      settings.bodies)
         self.n_env = self.aero.size1_in(2)
         self.nx0 = flight.NX
         self._parameter_slices()

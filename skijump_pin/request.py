@@ -21,6 +21,8 @@ The request (JSON object; all lengths in m, masses in kg, speeds in m/s)::
           "initial": {"torso_pitch_deg": 20},           # overrides of the paper's Eq. 7
           "time_limit_s": 300, "max_iter": 1000
       },
+      "bodies": 4,                       # optional: 4 (default) .. 1 rigid bodies, 0 a point
+                                         # mass (skijump_pin/bodies.py, docs/variants.md)
       "request_id": "coach-7.run_3",     # optional, echoed back, never a file name
       "warm_start": "3f2a...e9"          # optional: job id (32 hex digits) of a result stored
     }                                    # by the server that gets the request; the solve
@@ -45,6 +47,7 @@ from dataclasses import dataclass, field
 from typing import Any, Mapping, Optional, Union
 
 from .anthropometry import Anthropometry
+from .bodies import BODIES_RANGE, DEFAULT_BODIES
 
 __all__ = [
     "JumpRequest", "Wind", "Weights", "Settings", "Air", "Takeoff", "RequestError", "parse_request",
@@ -209,6 +212,7 @@ class JumpRequest:
     takeoff: Optional[Takeoff] = None  # None: the paper's Eq. (7) state at t0 (settings.initial)
     profile: Optional[Profile] = None  # None: the calibrated aerodynamics and the anthropometric masses
     uncertainty: Optional[Uncertainty] = None  # None: no sensitivities
+    bodies: int = DEFAULT_BODIES  # bodies.py: the variant of the jumper model
 
     def to_dict(self, include_id: bool = True) -> dict:
         """Canonical JSON-able form (defaults filled in); parse_request(to_dict()) == self."""
@@ -240,6 +244,8 @@ class JumpRequest:
                 "refine_tol": float(s.refine_tol),
             },
         }
+        if self.bodies != DEFAULT_BODIES:  # only when not the default: earlier requests keep their hash
+            d["bodies"] = self.bodies
         if self.warm_start is not None:  # part of the hash: another start may find another optimum
             d["warm_start"] = self.warm_start
         air = {k: v for k, v in dataclasses.asdict(self.air).items() if v is not None}
@@ -499,7 +505,7 @@ def parse_request(obj: Union[dict, bytes, str]) -> JumpRequest:
     else:
         raise RequestError("$", f"request must be a JSON object, got {_tname(obj)}")
     obj = _obj(obj, "", {"jumper", "hill", "wind", "settings", "request_id", "warm_start", "air", "takeoff",
-                         "profile", "uncertainty"},
+                         "profile", "uncertainty", "bodies"},
                required=("jumper", "hill"))
     rid = obj.get("request_id")
     if rid is not None and (not isinstance(rid, str) or not REQUEST_ID_RE.fullmatch(rid)):
@@ -520,8 +526,10 @@ def parse_request(obj: Union[dict, bytes, str]) -> JumpRequest:
     takeoff = _parse_takeoff(obj["takeoff"]) if obj.get("takeoff") is not None else None
     profile = _parse_profile(obj["profile"], jumper) if obj.get("profile") is not None else None
     unc = _parse_uncertainty(obj["uncertainty"]) if obj.get("uncertainty") is not None else None
+    bodies = _num(obj["bodies"], "bodies", *BODIES_RANGE, integer=True) if obj.get("bodies") is not None \
+        else DEFAULT_BODIES
     req = JumpRequest(jumper=jumper, hill=hill, wind=wind, settings=settings, request_id=rid, warm_start=warm,
-                      air=air, takeoff=takeoff, profile=profile, uncertainty=unc)
+                      air=air, takeoff=takeoff, profile=profile, uncertainty=unc, bodies=bodies)
     check_consistent(req)
     return req
 
@@ -538,6 +546,14 @@ def check_consistent(req: JumpRequest) -> None:
     if length == 0 and effort == 0:
         raise RequestError("settings.weights", "length and effort cannot both be 0 (nothing to optimise; "
                                                "each in 0..1000, defaults 1 and 1)")
+    if req.bodies != DEFAULT_BODIES:
+        for name, given in (("profile", req.profile), ("uncertainty", req.uncertainty)):
+            if given is not None:  # both are parameters and derivatives of the four-body problem
+                raise RequestError(name, f"is for the four-body model only (bodies {DEFAULT_BODIES}), "
+                                         f"the request has bodies {req.bodies}")
+        if req.bodies == 0 and req.takeoff is not None:
+            raise RequestError("takeoff", "the point mass (bodies 0) starts from the state at t0 "
+                                          "(settings.initial), not from a take-off")
     if req.takeoff is not None:
         if req.settings.initial:
             raise RequestError("takeoff", "give the take-off (takeoff) or the state at t0 (settings.initial), "

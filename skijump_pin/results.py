@@ -350,6 +350,8 @@ def summary_table(result: Result) -> str:
         ("landing angle", f"{r.landing_angle_deg:.2f} deg to the slope"),
     ]
     rows += [(f"vs {k}", f"{v:+.2f} m") for k, v in r.where.items()]
+    if (r.settings or {}).get("bodies") is not None:  # the variant (bodies.py; 0: a point mass)
+        rows.append(("bodies", f"{r.settings['bodies']}" + (" (point mass)" if r.settings["bodies"] == 0 else "")))
     rows += _sensitivity_rows(r.sensitivities)
     if r.replay:
         err = r.replay.get("landing_error_m")

@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from . import flight
+from . import flight, muscles
 from .initial_state import initial_state
+from .model import COORDINATES
 
 T0 = 0.4  # s after take-off at which Eq. (7) holds (Piprek et al. 2018)
 
@@ -147,6 +148,19 @@ def default_initial_x(overrides=None):
     q0, v0 = initial_state(overrides)
     m0, u0 = flight.initial_muscle_state(q0)
     return np.concatenate([q0, v0, m0]), u0
+
+
+def locked_start(x0, u0, locked=()):
+    """(x0, u0) with the joints `locked` (indices, bodies.py) at rest: their muscles at
+    a_min with the fibres in static equilibrium at the joint's angle and no excitation
+    (the start of a locked joint, formulations/locked.py)."""
+    x0, u0 = np.array(x0, float), np.array(u0, float)
+    for j in locked:
+        jp = muscles.DEFAULT_JOINTS[j]
+        b = flight.NQ * 2 + muscles.MUSCLE_STATES_PER_JOINT * j
+        x0[b:b + muscles.MUSCLE_STATES_PER_JOINT] = muscles.equilibrium_state(jp, x0[COORDINATES.index(jp.name)], hold=False)[0]
+        u0[muscles.CONTROLS_PER_JOINT * j:muscles.CONTROLS_PER_JOINT * (j + 1)] = 0.0
+    return x0, u0
 
 
 def takeoff_to_t0(sim: "Simulator", takeoff, wind=(0.0, 0.0)) -> tuple:

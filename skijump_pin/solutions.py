@@ -38,7 +38,7 @@ NEAR = {"mass": 5.0, "height": 0.05, "ski_length": 0.05, "equipment_mass": 2.0, 
 INITIAL_NEAR_FRACTION = 0.25  # an initial-state field: a quarter of its allowed range
 PROFILE_NEAR = 0.1  # a profile parameter: 10 % of its calibrated value (relative change)
 KEY_FIELDS = ("formulation", "activation_margin", "scheme", "nodes", "substeps", "mesh", "carry_end_point", "hill",
-              "structure", "nw", "ng")
+              "structure", "nw", "ng", "bodies")  # bodies: absent for the four-body model (jobs.problem_key)
 
 
 @dataclass

@@ -10,18 +10,12 @@ offers).  The same physics: the optima agree (tests).
 """
 from __future__ import annotations
 
-import casadi as ca
-
 from . import muscle_rows as mr
 from .base import Formulation
-from .reduced import build
+from .reduced import build, explicit_muscles
 
 
 def formulation(model, aero, activation_margin=mr.ACTIVATION_MARGIN) -> Formulation:
-    def muscles(m, u, z):
-        mdot, _, _, rdd = mr.reference(m, u)
-        return mdot, rdd, ca.SX(0, 1), mr.fibre_rates(mdot)
-
-    return build(model, aero, activation_margin, "implicit_body", muscles,
+    return build(model, aero, activation_margin, "implicit_body", explicit_muscles,
                  "reduced NDI with the uncontrolled accelerations as algebraic variables (RNEA residuals)",
                  rnea_body=True)

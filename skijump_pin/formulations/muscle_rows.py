@@ -86,17 +86,20 @@ def activation_effort(m):
                for j, jp in enumerate(JOINTS) for a in ACTIVATIONS)
 
 
-def steady_start(m, u, m0, fibre_rates) -> list:
+def steady_start(m, u, m0, fibre_rates, locked=()) -> list:
     """The muscles' start: the reference angles and rates from the physical initial state
     m0; each activation at the target of its first excitation (da/dt = 0) and the fibres
-    at rest (fibre_rates, dl_CE/dt = 0).
+    at rest (fibre_rates, dl_CE/dt = 0).  A locked joint's angle (indices `locked`) is
+    free: the variant flies its best fixed posture (bodies.py); its rate starts at 0.
 
     The paper's Eq. (7) fixes only the body.  Holding the take-off posture's activations
     and letting u(0) step away from them starts a 15 ms activation transient in the first
     interval that no collocation polynomial follows (docs/physics.md)."""
     out = []
     for j, jp in enumerate(JOINTS):
-        out += [m[row(j, "r")] - m0[row(j, "r")], m[row(j, "r_dot")] - m0[row(j, "r_dot")]]
+        if j not in locked:
+            out.append(m[row(j, "r")] - m0[row(j, "r")])
+        out.append(m[row(j, "r_dot")] - (0 if j in locked else m0[row(j, "r_dot")]))
         for k, a in enumerate(ACTIVATIONS):
             out.append(m[row(j, a)] - muscles.excitation_to_target(u[2 * j + k], jp.a_min))
     return out + list(fibre_rates)
@@ -108,6 +111,13 @@ def fibre_rows() -> list:
 
 def fibre_rates(mdot) -> list:
     return [mdot[i] for i in fibre_rows()]
+
+
+def excitation_bounds(locked=()) -> tuple:
+    """(lower, upper) of the 8 excitations: 0..1, a locked joint's fixed at 0 (its
+    muscles at rest: they do nothing while the joint is locked)."""
+    hi = np.array([0.0 if j in locked else 1.0 for j in range(NJ) for _ in ACTIVATIONS])
+    return np.zeros(2 * NJ), hi
 
 
 def excitation_names() -> tuple:

@@ -37,12 +37,14 @@ def body_of(x):
     return q, v
 
 
-def formulation(model, aero, activation_margin=mr.ACTIVATION_MARGIN) -> Formulation:
-    def muscles(m, u, z):  # the explicit reference models; their fibres at rest at t0
-        mdot, _, _, rdd = mr.reference(m, u)
-        return mdot, rdd, ca.SX(0, 1), mr.fibre_rates(mdot)
+def explicit_muscles(m, u, z):
+    """The explicit reference models (build's muscles): their fibres at rest at t0."""
+    mdot, _, _, rdd = mr.reference(m, u)
+    return mdot, rdd, ca.SX(0, 1), mr.fibre_rates(mdot)
 
-    return build(model, aero, activation_margin, "reduced", muscles,
+
+def formulation(model, aero, activation_margin=mr.ACTIVATION_MARGIN) -> Formulation:
+    return build(model, aero, activation_margin, "reduced", explicit_muscles,
                  "NDI with e = 0: the uncontrolled body (6) and the muscle reference models (24)")
 
 
@@ -53,12 +55,13 @@ ACCELERATION_SCALE = 10.0  # m/s^2, rad/s^2
 
 
 def build(model, aero, activation_margin, name, muscles, description, z_names=(), z_bounds=None,
-          z_scale=None, z_of=None, rnea_body: bool = False) -> Formulation:
+          z_scale=None, z_of=None, rnea_body: bool = False, locked: tuple = ()) -> Formulation:
     """A formulation on the reduced states with the muscle reference models given by
     muscles(m, u, z) -> (mdot, r_ddot, residual, fibres-at-rest equalities) for the
     algebraic variables z (z_names; their bounds, scale and z_of(physical X) guess).
     rnea_body: the uncontrolled accelerations as three more algebraic variables, defined
-    by the residual of Pinocchio's RNEA (inverse dynamics) instead of solved for."""
+    by the residual of Pinocchio's RNEA (inverse dynamics) instead of solved for.
+    locked: indices of joints held at a constant angle (formulations/locked.py)."""
     nx, nu, nm = 6 + mr.NM, 2 * mr.NJ, len(z_names)
     nz = nm + (3 if rnea_body else 0)
     x, u, z, env = sym("x", nx), sym("u", nu), sym("z", nz), sym("env", aero.size1_in(2))
@@ -67,6 +70,7 @@ def build(model, aero, activation_margin, name, muscles, description, z_names=()
     body = model.at(environment.split(env)["theta"])
     Q = aero(q, v, env)[0]
     mdot, rdd, residual, _ = muscles(m, u, z[:nm])
+    mdot, rdd = mr.muscles.lock(locked, mdot, rdd)
     if rnea_body:  # M a + h = Q on the uncontrolled rows, a = (a_u, r_ddot)
         a_u = z[nm:]
         residual = ca.vertcat(residual, (body.rnea(q, v, ca.vertcat(a_u, rdd)) - Q)[:3] / RNEA_RESIDUAL_SCALE)
@@ -77,12 +81,13 @@ def build(model, aero, activation_margin, name, muscles, description, z_names=()
     coords = ca.Function("body", [x], [q, v], ["x"], ["q", "v"])
     x0 = sym("x0", 2 * NQ + mr.NM)
     start = [(x[i] - x0[k]) / body_scale()[k] for i, k in enumerate(PHYS_ROWS)]
-    start += mr.steady_start(m, u, x0[2 * NQ:], muscles(m, u, ca.SX.zeros(nm))[3])
+    start += mr.steady_start(m, u, x0[2 * NQ:], muscles(m, u, ca.SX.zeros(nm))[3], locked)
     initial = ca.Function("initial", [x, u, x0], [mr.vcat(start)], ["x", "u", "x0"], ["g"])
     effort = ca.Function("effort", [x, u], [mr.activation_effort(m)], ["x", "u"], ["L"])
     physical = ca.Function("physical", [x, z], [ca.vertcat(q, v, m)], ["x", "z"], ["x_phys"])
     blo, bhi = body_bounds()
     mlo, mhi = mr.bounds(activation_margin)
+    u_lo, u_hi = mr.excitation_bounds(locked)
     rows = list(PHYS_ROWS)
     names = coordinate_names(model)
     z_lo, z_hi = z_bounds if z_bounds is not None else (np.zeros(0), np.zeros(0))
@@ -105,5 +110,5 @@ def build(model, aero, activation_margin, name, muscles, description, z_names=()
         u_names=mr.excitation_names(), dynamics=dynamics, body=coords, initial=initial, effort=effort,
         physical=physical, x_lo=np.concatenate([blo[rows], mlo]), x_hi=np.concatenate([bhi[rows], mhi]),
         x_scale=np.concatenate([body_scale()[rows], mr.scale(5.0)]), z_lo=z_lo, z_hi=z_hi,
-        z_scale=z_scale, residual_scale=res_scale, u_lo=np.zeros(nu), u_hi=np.ones(nu),
+        z_scale=z_scale, residual_scale=res_scale, u_lo=u_lo, u_hi=u_hi,
         from_physical=from_physical, description=description)

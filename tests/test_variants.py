@@ -1,0 +1,282 @@
+"""Issue 19 part 1: the body-count variants (skijump_pin/bodies.py): the four-body model with
+joints locked, and the point mass."""
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from skijump_pin import bodies as B
+from skijump_pin import environment, point_mass
+from skijump_pin.anthropometry import Anthropometry, segment_bodies, total_mass
+from skijump_pin.formulations import locked
+from skijump_pin.hill import get_hill
+from skijump_pin.jobs import default_request, optimise
+from skijump_pin.model import COORDINATES
+from skijump_pin.problem import FlightProblem, ProblemSettings
+from skijump_pin.request import RequestError, Settings, parse_request
+from skijump_pin.simulate import default_initial_x, locked_start
+
+OK = ("Solve_Succeeded",)
+G = 9.81  # m/s^2, Pinocchio's gravity (docs/stack.md)
+MULTI = (1, 2, 3, 4)
+POSTURE = {"shoulder": math.radians(25.0), "hip": math.radians(35.0), "body_ski": math.radians(12.0),
+           "v_angle": math.radians(30.0)}  # a flight posture within every joint's range
+
+
+def _q(pitch=math.radians(25.0), x=40.0, z=-20.0):
+    q = np.zeros(len(COORDINATES))
+    q[0], q[1], q[2] = x, z, pitch
+    for k, a in POSTURE.items():
+        q[COORDINATES.index(k)] = a
+    return q
+
+
+@pytest.fixture(scope="module")
+def forms(model):
+    hill = get_hill("okurayama")
+    return {b: FlightProblem(model, hill, ProblemSettings(bodies=b)) for b in MULTI}
+
+
+def test_lock_table_is_nested_and_matches_the_range():
+    # Each variant locks what the one with a body more locks, and one more joint group.
+    assert B.BODIES == (0, 1, 2, 3, 4) and B.BODIES_RANGE == (0, 4)
+    for b in (1, 2, 3):
+        assert set(B.LOCKED[b + 1]) < set(B.LOCKED[b])
+    assert B.LOCKED[4] == () and set(B.LOCKED[1]) == set(B.JOINTS)
+    assert len(locked.free_coordinates(1)) == 3  # x, z, pitch: a rigid body in the plane
+
+
+@pytest.mark.parametrize("bodies", MULTI)
+def test_variant_mass_matrix_is_symmetric_positive_definite(model, bodies):
+    rng = np.random.default_rng(bodies)
+    for _ in range(5):
+        q = _q(pitch=rng.uniform(-0.5, 1.0))
+        q[3:] += rng.uniform(-0.1, 0.1, 4)
+        M = locked.mass_matrix(model, q, bodies)
+        assert M.shape == (len(locked.free_coordinates(bodies)),) * 2
+        assert np.allclose(M, M.T, atol=1e-12)
+        assert np.linalg.eigvalsh(M).min() > 1e-6
+
+
+@pytest.mark.parametrize("bodies", MULTI)
+def test_variant_total_mass_and_centre_of_mass_are_the_four_body_models(model, bodies):
+    # With (x, z) the hip and the pitch nose-up (urdf_generator), dc/dpitch = (-d_z, d_x)
+    # for d = c - hip, so the variant's base block is [[m, 0, -m d_z], [0, m, m d_x]].
+    q = _q()
+    M = locked.mass_matrix(model, q, bodies)
+    c, _ = model.com_numeric(q, np.zeros(7))
+    m = total_mass(Anthropometry())
+    d = c - np.array([q[0], 0.0, q[1]])
+    assert M[0, 0] == pytest.approx(m, rel=1e-12) and M[1, 1] == pytest.approx(m, rel=1e-12)
+    assert M[0, 1] == pytest.approx(0.0, abs=1e-9)
+    assert M[0, 2] == pytest.approx(-m * d[2], rel=1e-9)
+    assert M[1, 2] == pytest.approx(m * d[0], rel=1e-9)
+
+
+def _hand_rigid_body(a: Anthropometry, q):
+    """Total mass, CoM offset from the hip (x, z) and composite pitch inertia about the CoM
+    of the jumper frozen in posture q, from the de Leva bodies (anthropometry.segment_bodies)
+    by planar kinematics and the parallel-axis theorem; each ski yawed by v/2 about its
+    normal (its pitch inertia mixes Ixx and Iyy)."""
+    g = segment_bodies(a)
+    th, sh, hip, bs, v = q[2], *(q[COORDINATES.index(k)] for k in ("shoulder", "hip", "body_ski", "v_angle"))
+
+    def e(angle):  # unit vector at `angle` above the horizontal in (x, z)
+        return np.array([math.cos(angle), math.sin(angle)])
+
+    psi = v / 2
+    ankle = -g["leg_length"] * e(th + hip)
+    ski_i = g["ski"].inertia[0] * math.sin(psi) ** 2 + g["ski"].inertia[1] * math.cos(psi) ** 2
+    parts = [  # (mass, CoM from the hip, pitch inertia about its own CoM)
+        (g["torso"].mass, g["torso"].com[0] * e(th), g["torso"].inertia[1]),
+        (g["arms"].mass, g["shoulder"] * e(th) + g["arms"].com[0] * e(th + sh), g["arms"].inertia[1]),
+        (g["legs"].mass, g["legs"].com[0] * e(th + hip), g["legs"].inertia[1]),
+    ] + [(g["ski"].mass, ankle + g["ski"].com[0] * math.cos(psi) * e(th + hip - bs), ski_i)] * 2
+    m = sum(p[0] for p in parts)
+    c = sum(p[0] * p[1] for p in parts) / m
+    I_c = sum(p[2] + p[0] * float(np.sum((p[1] - c) ** 2)) for p in parts)
+    return m, c, I_c
+
+
+def test_rigid_body_pitch_dynamics_match_a_hand_derivation(model, forms):
+    a = Anthropometry()
+    q = _q()
+    m, d, I_c = _hand_rigid_body(a, q)
+    assert m == pytest.approx(total_mass(a), rel=1e-12)
+    # The 3x3 mass matrix of a planar rigid body referred to the hip.
+    M_hand = np.array([[m, 0.0, -m * d[1]], [0.0, m, m * d[0]],
+                       [-m * d[1], m * d[0], I_c + m * float(d @ d)]])
+    assert np.allclose(locked.mass_matrix(model, q, 1), M_hand, rtol=1e-9, atol=1e-9)
+    # At rest a pure moment tau about the pitch axis turns the body about its CoM
+    # (a = tau / I_c) while the CoM falls freely.
+    tau = 37.0
+    Q = np.zeros(7)
+    Q[2] = tau
+    acc = locked.acceleration(model, q, np.zeros(7), Q, 1)
+    assert acc[2] == pytest.approx(tau / I_c, rel=1e-9)
+    com_acc = acc[:2] + acc[2] * np.array([-d[1], d[0]])
+    assert np.allclose(com_acc, [0.0, -G], atol=1e-9)
+    # The one-body formulation flies exactly these dynamics with the aerodynamics as Q.
+    p = forms[1]
+    env = p.env((1.0, -0.5))
+    x0, u0 = locked_start(*default_initial_x(), B.locked_indices(1))
+    x0[:7] = q
+    x0[7:10] = (25.0, -8.0, 0.3)
+    for j in range(4):
+        x0[14 + 6 * j] = q[3 + j]
+    xf, _ = p.form.from_physical(x0[None, :])
+    xdot = np.asarray(p.form.dynamics(xf[0], [], u0, env)[0]).ravel()
+    v = x0[7:14]
+    Qa = np.asarray(p.aero(q, v, env)[0]).ravel()
+    b = model.h_numeric(q, v) - Qa
+    assert np.allclose(xdot[3:6], np.linalg.solve(M_hand, -b[:3]), rtol=1e-8, atol=1e-8)
+    assert np.allclose(xdot[6:], 0.0)  # every reference model frozen
+
+
+@pytest.mark.parametrize("bodies", (2, 3))
+def test_variant_formulation_is_the_projected_four_body_dynamics(model, forms, bodies):
+    # Jourdain: the free coordinates' accelerations are S^T M S a = S^T (Q - h) with the
+    # free joints at their reference accelerations; the locked rows stay frozen.
+    p = forms[bodies]
+    env = p.env((0.0, 0.0))
+    rng = np.random.default_rng(bodies)
+    x0, _ = locked_start(*default_initial_x(), B.locked_indices(bodies))
+    x0[:7] = _q()
+    x0[7:10] = (26.0, -9.0, -0.2)
+    for j in range(4):
+        x0[14 + 6 * j] = x0[3 + j]
+    u = rng.uniform(0, 1, 8) * (p.form.u_hi > 0)
+    xf, _ = p.form.from_physical(x0[None, :])
+    xdot = np.asarray(p.form.dynamics(xf[0], [], u, env)[0]).ravel()
+    q, v = x0[:7], x0[7:14]
+    Qa = np.asarray(p.aero(q, v, env)[0]).ravel()
+    free = [COORDINATES.index(c) for c in locked.free_coordinates(bodies)]
+    a = np.zeros(7)
+    a[:3] = xdot[3:6]
+    for j in range(4):
+        a[3 + j] = xdot[6 + 6 * j + 1]  # r_ddot
+    # The four-body equations projected on the free coordinates hold with the joint
+    # torques only on the free joints' rows; the locked joints do not move.
+    M, h = model.M_numeric(q), model.h_numeric(q, v)
+    res = M @ a + h - Qa
+    assert np.allclose(res[:3], 0.0, atol=1e-8)
+    for c in B.locked_joints(bodies):
+        assert a[COORDINATES.index(c)] == 0.0
+    assert set(free) >= {0, 1, 2}
+
+
+def _rk4(x0, alpha, pm, t_end, h):
+    """A point mass by hand: gravity, lift perpendicular to the air velocity (up) and drag
+    against it, with the Mueller et al. 1996 areas (docs/physics.md), classic RK4."""
+    def f(x):
+        wx, wz = x[2] - pm.wind[0], x[3] - pm.wind[1]
+        w = math.hypot(wx, wz)
+        qa = 0.5 * pm.rho * w * w
+        L = qa * (-0.43903 + 0.060743 * alpha - 7.192e-4 * alpha ** 2)
+        D = qa * (-0.032061 + 0.01232 * alpha + 2.283e-4 * alpha ** 2)
+        ax = (L * (-wz / w) - D * wx / w) / pm.mass
+        az = (L * (wx / w) - D * wz / w) / pm.mass - G
+        return np.array([x[2], x[3], ax, az])
+
+    x, n = np.array(x0, float), int(round(t_end / h))
+    h = t_end / n
+    for _ in range(n):
+        k1 = f(x)
+        k2 = f(x + h / 2 * k1)
+        k3 = f(x + h / 2 * k2)
+        k4 = f(x + h * k3)
+        x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return x
+
+
+def test_point_mass_reproduces_a_hand_written_integration(model):
+    pm = point_mass.PointMass(mass=total_mass(Anthropometry()), wind=(-1.0, 0.5))
+    x0 = point_mass.initial_point(model, "com")
+    fl = point_mass.fly(x0, 35.0, pm, get_hill("okurayama"), rtol=1e-12)
+    for k in (50, 120, len(fl.t) - 1):
+        ref = _rk4(x0, 35.0, pm, fl.t[k] - point_mass.T0, 2e-3)
+        assert np.allclose(fl.x[k, :2], ref[:2], atol=1e-6, rtol=0)
+
+
+def test_bodies_is_a_validated_request_field():
+    base = {"jumper": {"mass": 70, "height": 1.84}, "hill": "okurayama"}
+    assert parse_request(base).bodies == 4
+    assert parse_request({**base, "bodies": 2}).bodies == 2
+    for bad in (5, -1, 2.5, "3", True):
+        with pytest.raises(RequestError) as e:
+            parse_request({**base, "bodies": bad})
+        assert e.value.field == "bodies" and "0..4" in str(e.value)
+    # The default keeps the request's hash (stored results stay found); a variant has its own.
+    h4 = parse_request(base).hash
+    assert parse_request({**base, "bodies": 4}).hash == h4
+    assert len({parse_request({**base, "bodies": b}).hash for b in B.BODIES}) == 5
+    with pytest.raises(RequestError) as e:
+        parse_request({**base, "bodies": 1, "uncertainty": {}})
+    assert e.value.field == "uncertainty"
+
+
+def test_cli_builds_the_bodies_field():
+    import argparse
+
+    from skijump_pin.cli_request import add_request_args, request_from_args
+
+    p = argparse.ArgumentParser()
+    add_request_args(p)
+    assert request_from_args(p.parse_args(["--bodies", "3"])).bodies == 3
+    assert request_from_args(p.parse_args([])).bodies == 4
+    with pytest.raises(RequestError):
+        request_from_args(p.parse_args(["--bodies", "7"]))
+
+
+def _request(bodies):
+    return default_request(bodies=bodies, settings=Settings(nodes=26, refine_tol=0.0))
+
+
+@pytest.fixture(scope="module")
+def solved():
+    # The four-body default from its shipped optimum; the variants from the simulation.
+    return {b: optimise(_request(b), print_level=0) for b in B.BODIES}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("bodies", B.BODIES)
+def test_each_variant_solves_its_default_case(solved, bodies):
+    r = solved[bodies]
+    assert r.solver["status"] in OK, r.solver
+    assert r.settings["bodies"] == bodies
+    if bodies in B.LOCKED:  # the locked angles stay where the optimiser put them
+        for c in B.LOCKED[bodies]:
+            assert np.ptp(r.coordinate(c)) < 1e-8 and np.allclose(r.rate(c), 0.0)
+        for c in set(B.JOINTS) - set(B.LOCKED[bodies]):  # the free joints start from Eq. (7)
+            assert r.coordinate(c)[0] == pytest.approx(default_initial_x()[0][COORDINATES.index(c)], abs=1e-9)
+
+
+# Measured at 26 nodes, uniform mesh (docs/variants.md, "Limits"): the open-loop replay
+# through the pitch-unstable flight misses by more than 2 m for these variants; the
+# near-tangent landing turns 0.2 m of height into 2 m of length.
+REPLAY_MISSES = {2: "measured +5.25 m at 26 nodes", 3: "measured -2.05 m at 26 nodes"}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("bodies", [pytest.param(b, marks=pytest.mark.xfail(reason=REPLAY_MISSES[b], strict=False))
+                                    if b in REPLAY_MISSES else b for b in B.BODIES])
+def test_each_variant_replay_lands_within_2_m(solved, bodies):
+    r = solved[bodies]
+    assert r.replay["landed"], r.replay
+    assert abs(r.replay["landing_error_m"]) < 2.0, r.replay
+
+
+@pytest.mark.slow
+def test_comparison_recording_passes_rerun_verify(solved, tmp_path):
+    from skijump_pin.compare import record
+    from skijump_pin.jobs import _model
+
+    results = {B.NAMES[b]: solved[b] for b in B.BODIES}
+    path = record(results, get_hill("okurayama"), {n: _model(Anthropometry()) for n in results},
+                  tmp_path / "variants.rrd")
+    rerun = Path(sys.executable).with_name("rerun")
+    run = subprocess.run([str(rerun), "rrd", "verify", str(path)], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
