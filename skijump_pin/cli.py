@@ -69,9 +69,15 @@ def cmd_simulate(args) -> int:
     from .model import load_model
     from .simulate import simulate_fixed_posture
 
+    from .bodies import POINT_MASS, locked_indices
+
     req = request_from_args(args)
+    if req.bodies == POINT_MASS:
+        print("skijump simulate: the point mass (--bodies 0) has no posture to hold; "
+              "`skijump optimise --bodies 0` flies it", file=sys.stderr)
+        return 2
     s = simulate_fixed_posture(load_model(anthropometry=req.jumper), get_hill(req.hill),
-                               (req.wind.u, req.wind.w), dict(req.settings.initial))
+                               (req.wind.u, req.wind.w), dict(req.settings.initial), locked_indices(req.bodies))
     out = {"landed": s.landed, "jump_length_m": s.jump_length, "flight_time_s": s.flight_time}
     print(json.dumps(out) if args.json else
           f"fixed-posture jump: {s.jump_length:.1f} m, flight time {s.flight_time:.2f} s")

@@ -168,6 +168,24 @@ def test_variant_formulation_is_the_projected_four_body_dynamics(model, forms, b
     assert set(free) >= {0, 1, 2}
 
 
+def test_locked_replay_is_the_held_posture(model):
+    # Locking the joints (their reference models frozen) and holding them with the
+    # muscles at rest equilibrium keep the same posture, so the simulator flies the same
+    # jump: the variant's replay differs from the four-body closed loop only in what holds
+    # the joints.  Also each locked joint's muscles start at rest (a_min, no excitation).
+    from skijump_pin.simulate import simulate_fixed_posture
+
+    hill = get_hill("okurayama")
+    ref = simulate_fixed_posture(model, hill, t_max=1.0)
+    for b in (1, 2):
+        s = simulate_fixed_posture(model, hill, locked=B.locked_indices(b), t_max=1.0)
+        assert s.jump_length == pytest.approx(ref.jump_length, abs=1e-6)
+        assert np.allclose(s.x[-1, :14], ref.x[-1, :14], atol=1e-6)
+        for j in B.locked_indices(b):
+            block = s.x[:, 14 + 6 * j:20 + 6 * j]
+            assert np.allclose(block, block[0]) and np.allclose(s.u[:, 2 * j:2 * j + 2], 0.0)
+
+
 def _rk4(x0, alpha, pm, t_end, h):
     """A point mass by hand: gravity, lift perpendicular to the air velocity (up) and drag
     against it, with the Mueller et al. 1996 areas (docs/physics.md), classic RK4."""
