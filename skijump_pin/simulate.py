@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from . import flight
+from . import flight, muscles
 from .initial_state import initial_state
+from .model import COORDINATES
 
 T0 = 0.4  # s after take-off at which Eq. (7) holds (Piprek et al. 2018)
 
@@ -149,6 +150,19 @@ def default_initial_x(overrides=None):
     return np.concatenate([q0, v0, m0]), u0
 
 
+def locked_start(x0, u0, locked=()):
+    """(x0, u0) with the joints `locked` (indices, bodies.py) at rest: their muscles at
+    a_min with the fibres in static equilibrium at the joint's angle and no excitation
+    (the start of a locked joint, formulations/locked.py)."""
+    x0, u0 = np.array(x0, float), np.array(u0, float)
+    for j in locked:
+        jp = muscles.DEFAULT_JOINTS[j]
+        b = flight.NQ * 2 + muscles.MUSCLE_STATES_PER_JOINT * j
+        x0[b:b + muscles.MUSCLE_STATES_PER_JOINT] = muscles.equilibrium_state(jp, x0[COORDINATES.index(jp.name)], hold=False)[0]
+        u0[muscles.CONTROLS_PER_JOINT * j:muscles.CONTROLS_PER_JOINT * (j + 1)] = 0.0
+    return x0, u0
+
+
 def takeoff_to_t0(sim: "Simulator", takeoff, wind=(0.0, 0.0)) -> tuple:
     """(state at t0, holding excitations, the state at the edge) of a take-off in a coach's
     numbers (request.Takeoff): the edge state (initial_state.takeoff_state) flown with the
@@ -165,10 +179,11 @@ def takeoff_to_t0(sim: "Simulator", takeoff, wind=(0.0, 0.0)) -> tuple:
     return s.x[-1], u, x_edge
 
 
-def simulate_fixed_posture(model, hill, wind=(0.0, 0.0), overrides=None, **kw) -> Simulation:
-    """The jump with the initial posture held by the muscles (constant excitations)."""
-    x0, u0 = default_initial_x(overrides)
-    sim = Simulator(model, hill)
+def simulate_fixed_posture(model, hill, wind=(0.0, 0.0), overrides=None, locked=(), **kw) -> Simulation:
+    """The jump with the initial posture held by the muscles (constant excitations); the
+    joints `locked` (bodies.py) held rigidly instead, their muscles at rest."""
+    x0, u0 = locked_start(*default_initial_x(overrides), locked)
+    sim = Simulator(model, hill, flight.FlightOptions(locked=tuple(locked)))
     return sim.run(x0, np.array([T0, T0 + 10.0]), u0[None, :], wind, **kw)
 
 
