@@ -275,8 +275,8 @@ def test_each_variant_solves_its_default_case(solved, bodies):
 # Measured at 26 nodes, uniform mesh (docs/variants.md, "Limits"): the open-loop replay
 # through the pitch-unstable flight misses by more than 2 m for these variants; the
 # near-tangent landing turns 0.2 m of height into 2 m of length.
-REPLAY_MISSES = {2: "measured +5.25 m at 26 nodes (span model of the V)", 3: "measured -2.05 m at 26 nodes (span model)",
-                 4: "measured +2.04 m at 26 nodes with the V from the data (-1.75 m with the span model)"}
+REPLAY_MISSES = {2: "measured +2.32 m at 26 nodes", 3: "measured +4.10 m at 26 nodes",
+                 4: "measured +2.04 m at 26 nodes (-1.75 m with the former span model of the V)"}
 
 
 @pytest.mark.slow
