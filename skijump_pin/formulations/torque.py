@@ -2,7 +2,9 @@
 
 x = (q, v), u = the four joint torques in units of TORQUE_SCALE; the effort is that of
 the controls.  The formulation against which the paper's claim is measured (the NDI law
-"makes the optimal control problem easier to solve"); bench_ocp has the rows.
+"makes the optimal control problem easier to solve"); benchmarks/bench_ndi_torque.py
+compares them from the same simulated guesses, whose torques guess_from_physical gives
+(docs/ndi_vs_torque.md).
 """
 from __future__ import annotations
 
@@ -40,3 +42,29 @@ def formulation(model, aero) -> Formulation:
         u_lo=np.full(nu, -TORQUE_MAX), u_hi=np.full(nu, TORQUE_MAX),
         from_physical=lambda X: (np.asarray(X, float)[:, :nx], np.zeros((len(X), 0))),
         description="joint torques as controls, Pinocchio ABA; no muscles, no NDI")
+
+
+def inverse_dynamics(model, aero) -> ca.Function:
+    """tau(q, v, a, env) -> the generalised force (7) that Pinocchio's RNEA needs for the
+    accelerations a, less the aerodynamic one: M a + h - Q_aero.  On a trajectory of the
+    flight dynamics its base rows (base_x, base_z, torso pitch) vanish and its joint rows
+    are the joint torques."""
+    q, v, a, env = sym("q", NQ), sym("v", NQ), sym("a", NQ), sym("env", aero.size1_in(2))
+    body = model.at(environment.split(env)["theta"])
+    tau = body.rnea(q, v, a) - aero(q, v, env)[0]
+    return ca.Function("inverse_dynamics", [q, v, a, env], [tau], ["q", "v", "a", "env"], ["tau"])
+
+
+def guess_from_physical(model, aero, X, t, env, A=None) -> np.ndarray:
+    """The joint torques (n, 4), in TORQUE_SCALE units, that move the jumper along the
+    physical trajectory X (n, 38) at the times t (s): this formulation's controls for a
+    guess of the same motion as an NDI formulation's (from_physical).  A: the
+    accelerations (n, 7), best the simulator's own (its dynamics at each point); None:
+    the velocities differentiated in t (second-order differences, which blur the
+    activation transients the excitations start)."""
+    X = np.atleast_2d(np.asarray(X, float))
+    q, v = X[:, :NQ], X[:, NQ:2 * NQ]
+    a = np.gradient(v, np.asarray(t, float), axis=0, edge_order=2) if A is None else np.asarray(A, float)
+    E = np.tile(np.asarray(env, float).ravel()[:, None], (1, len(X)))
+    tau = np.asarray(inverse_dynamics(model, aero).map(len(X))(q.T, v.T, a.T, E)).T
+    return tau[:, 3:] / TORQUE_SCALE
