@@ -27,8 +27,9 @@ the JSON (written after each run, so a stopped benchmark keeps its rows): status
 iterations, IPOPT's wall time, the run's wall time (guess and packing included), the
 jump length and the cost's terms.  The report gives per grid and formulation the
 success rate, iterations, times and lengths, and how many runs reach the best optimum
-found: within BEST_M of the longest converged jump of the same problem on that grid
-(reduced and closed_loop are one problem; torque is another, without muscles).
+found: within BEST_M of the length of the converged run with the lowest objective of the
+same problem on that grid (reduced and closed_loop are one problem; each torque
+weighting is another, without muscles).
 """
 from __future__ import annotations
 
@@ -47,7 +48,7 @@ import numpy as np  # noqa: E402
 
 KNOT_S = 0.2  # s between the excitation offset's random knots
 T_SIM = 8.0  # s, the longest simulated flight (problem.TIME_RANGE's upper end)
-BEST_M = 1.0  # m: a run within this of the longest converged jump reaches the best optimum
+BEST_M = 1.0  # m: a run within this of the best optimum's length reaches it
 OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
 
@@ -197,13 +198,17 @@ def from_ndi_optimum(runners: dict, nodes: int, args) -> list:
 
 
 def best_lengths(rows) -> dict:
-    """The longest converged jump per (grid, problem): NDI formulations share one problem."""
+    """The length of the best optimum found per (grid, problem): of the converged run with
+    the lowest objective (NDI formulations of one weighting share a problem).  Not the
+    longest jump: where effort is dear (torque at the default weights) longer converged
+    jumps are worse optima."""
     best = {}
     for r in rows:
         if r["converged"]:
             k = (r["nodes"], problem_of(r["formulation"]))
-            best[k] = max(best.get(k, -np.inf), r["length_m"])
-    return best
+            if k not in best or r["objective"] < best[k]["objective"]:
+                best[k] = r
+    return {k: r["length_m"] for k, r in best.items()}
 
 
 def problem_of(spec: str) -> str:
@@ -232,7 +237,7 @@ def summarise(rows) -> list:
                     "len_med": statistics.median([r["length_m"] for r in ok]) if ok else np.nan,
                     "len_min": min((r["length_m"] for r in ok), default=np.nan),
                     "len_max": max((r["length_m"] for r in ok), default=np.nan), "best": b,
-                    "at_best": sum(r["length_m"] >= b - BEST_M for r in ok),
+                    "at_best": sum(abs(r["length_m"] - b) <= BEST_M for r in ok),
                     "failures": sorted({r["status"] for r in rs if not r["converged"]}),
                     "from_ndi_optimum": [(r["status"], r["iterations"], r["length_m"]) for r in extra
                                          if (r["nodes"], r["formulation"]) == key]})
@@ -315,6 +320,15 @@ def load_rows(files) -> list:
     return rows
 
 
+def complete_starts(rows) -> list:
+    """The rows of the starts that every formulation of their grid ran (a stopped
+    benchmark leaves its last start part-run): the statistics compare like with like."""
+    forms = {n: {r["formulation"] for r in rows if r["nodes"] == n} for n in {r["nodes"] for r in rows}}
+    done = {(n, s) for n in forms for s in {r["start"] for r in rows if r["nodes"] == n}
+            if {r["formulation"] for r in rows if (r["nodes"], r["start"]) == (n, s)} == forms[n]}
+    return [r for r in rows if (r["nodes"], r["start"]) in done]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--nodes", default="26,101")
@@ -331,7 +345,7 @@ def main():
     ap.add_argument("--markdown", action="store_true", help="the table in markdown too")
     args = ap.parse_args()
     if args.report:
-        rows = load_rows(args.report.split(","))
+        rows = complete_starts(load_rows(args.report.split(",")))
     else:
         rows = bench(args)
     print_table(rows)
