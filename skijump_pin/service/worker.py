@@ -22,6 +22,7 @@ from pathlib import Path
 
 DEFAULT_JOB = "skijump_pin.jobs:run_job"
 IDENTIFY_JOB = "skijump_pin.identification_files:run_job"  # requests of kind "identify"
+KIND_JOBS = {"identify": IDENTIFY_JOB}  # the jump's job is the server's (ServiceConfig.job)
 CTX = mp.get_context("spawn")
 
 
@@ -37,7 +38,7 @@ def worker_main(conn, stop, job_path: str) -> None:  # runs in the child process
     os.environ.setdefault("CI", "1")  # rerun: no analytics notice from a service
     from skijump_pin.identify_request import parse_service_request
 
-    fns = {"jump": load_job(job_path), "identify": load_job(IDENTIFY_JOB)}
+    fns = {"jump": load_job(job_path)}  # the identification's job is imported when first asked for
     conn.send(("ready", os.getpid()))
     while True:
         try:
@@ -58,7 +59,10 @@ def worker_main(conn, stop, job_path: str) -> None:  # runs in the child process
 
         try:
             req = parse_service_request(req_dict)
-            fn = fns[getattr(req, "kind", "jump")]
+            kind = getattr(req, "kind", "jump")
+            if kind not in fns:
+                fns[kind] = load_job(KIND_JOBS[kind])
+            fn = fns[kind]
             # warm_dir: the stored result the request's warm_start names (resolved by the server)
             # store_dir: the server's stored results, the nearest of which starts the solve
             kw = {"warm_start": Path(warm_dir)} if warm_dir else {}
