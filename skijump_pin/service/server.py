@@ -188,11 +188,13 @@ class Slot(threading.Thread):
         out = srv.store.new_tmp(job.job_id)
         warm = srv.store.result_dir(job.req.warm_start) if job.req.warm_start else None
         self.worker.stop.clear()
-        self._send(("job", job.job_id, job.req.to_dict(include_id=False), str(out), warm and str(warm),
-                    str(srv.store.root)))
+        message = ("job", job.job_id, job.req.to_dict(include_id=False), str(out), warm and str(warm),
+                   str(srv.store.root))
+        self._send(message)
         w = self.worker
         srv._publish(job.job_id, {"event": "started", "job_id": job.job_id, "server_id": srv.cfg.server_id})
         deadline = time.monotonic() + job.req.settings.time_limit_s + srv.cfg.grace_s
+        heard, resent = False, False
         while True:
             ready = mp_wait([w.conn, w.proc.sentinel], timeout=0.5)
             if w.conn in ready or w.conn.poll():
@@ -201,6 +203,7 @@ class Slot(threading.Thread):
                 except (EOFError, OSError):
                     msg = None
                 if msg is not None:
+                    heard = True
                     kind = msg[0]
                     if kind == "progress":
                         srv._publish(job.job_id, {"event": "iteration", "job_id": job.job_id, **msg[2]})
@@ -214,6 +217,17 @@ class Slot(threading.Thread):
                         srv._finish_error(job, "job_failed", f"the solver job raised {msg[2]}")
                         return
                     continue
+            if not w.alive() and not heard and not resent:
+                # Killed as the job was handed over (it still looked alive to _send): the job
+                # never started, so it goes once to a new worker instead of failing.
+                log.warning("worker %d (pid %s) died as it got job %s; sending it to a new one",
+                            self.index, w.pid, job.job_id)
+                w.kill()
+                self.restarts += 1
+                w.start()
+                w.conn.send(message)
+                resent = True
+                continue
             if not w.alive():
                 code = w.proc.exitcode if w.proc is not None else None
                 w.kill()
