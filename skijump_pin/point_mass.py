@@ -35,6 +35,7 @@ import casadi as ca
 import numpy as np
 
 from . import aerodynamics
+from .collocation import scheme
 
 G = 9.81  # m/s^2, as Pinocchio's default gravity (docs/stack.md)
 T0 = 0.4  # s after take-off at which Eq. (7) holds (Piprek et al. 2018)
@@ -202,22 +203,6 @@ def best_constant_alpha(x0, pm: PointMass, hill, alpha_range=ALPHA_RANGE_DEG) ->
     return f
 
 
-def _collocation(d: int = 3):
-    """Legendre collocation: points tau (with 0), C[r, j] derivative weights, D end weights."""
-    tau = np.append(0.0, ca.collocation_points(d, "legendre"))
-    C, D = np.zeros((d + 1, d + 1)), np.zeros(d + 1)
-    for j in range(d + 1):
-        p = np.poly1d([1.0])
-        for r in range(d + 1):
-            if r != j:
-                p *= np.poly1d([1.0, -tau[r]]) / (tau[j] - tau[r])
-        D[j] = p(1.0)
-        dp = np.polyder(p)
-        for r in range(d + 1):
-            C[j, r] = dp(tau[r])
-    return tau, C, D
-
-
 def optimal_schedule(x0, pm: PointMass, hill, nodes: int = 61, alpha_range=ALPHA_RANGE_DEG,
                      constant: bool = False, rate_weight: float = 1e-6, print_level: int = 0) -> Flight:
     """The angle-of-attack schedule alpha(t) of the longest flight, by direct collocation
@@ -228,7 +213,8 @@ def optimal_schedule(x0, pm: PointMass, hill, nodes: int = 61, alpha_range=ALPHA
     of alpha [per deg^2, against the length in units of 100 m] that picks one schedule
     where the length does not care (it changes the length by < 1 mm)."""
     guess = best_constant_alpha(x0, pm, hill, alpha_range) if constant else fly(x0, 32.0, pm, hill)
-    tau, C, D = _collocation(3)
+    leg = scheme("legendre3")  # tau with the interval's start, C with its start column, D
+    tau, C, D = np.append(0.0, leg.tau), np.hstack([np.zeros((leg.d + 1, 1)), leg.C]), leg.D
     K = nodes - 1
     opti = ca.Opti()
     T = opti.variable()
