@@ -170,34 +170,12 @@ def solve(name: str, over: dict, cache: Path, relaxed: RelaxedBounds | None = No
 
 # ---- the former span model of the V, for the record of what f(V) changed -------------------
 
-def span_forces(P, V, wind, geom, coeffs=None, rho=aero.RHO):
-    """aerodynamics.forces as it was before issue 17 item 4: the skis' lift slope from their
-    span across the flow, L |sin beta| + W |cos beta| (aero.ski_span), which grows with the V
-    without limit.  Used only in a subprocess (--span-model-case)."""
-    import casadi as ca
-    from skijump_pin.urdf_generator import FRAMES
-
-    c = coeffs or aero.COEFFS
-    P, V = ca.SX(P) if isinstance(P, np.ndarray) else P, ca.SX(V) if isinstance(V, np.ndarray) else V
-    vw = ca.vertcat(wind[0], 0, wind[1])
-    e, n = aero._axes(P)
-    Fs, Fac, alphas = [], [], []
-    for b in aero.BODIES:
-        w = V[:, FRAMES.index(f"{b}_cp")] - vw
-        w_ac = V[:, FRAMES.index(f"{b}_ac")] - vw
-        wn = ca.dot(w, n[b])
-        wt_abs = ca.sqrt(ca.sumsqr(w - wn * n[b]) + aero.EPS * aero.EPS)
-        alphas.append(ca.atan2(-wn, wt_abs))
-        if b.startswith("ski"):
-            L, W, A = geom["length"]["ski"], geom["ski_width"], geom["area"]["ski"]
-            kp = c.kp_ski * aero.lift_slope(aero.ski_span(w, e[b], n[b], L, W) ** 2 / A)
-            sep, pot = aero.plate_force(w, w_ac, e[b], n[b], A, kp, c.kv_ski, c.cf_ski, rho)
-        else:
-            A = geom["area"][b]
-            kp = c.kp_body * aero.lift_slope(A / geom["length"][b] ** 2)
-            sep, pot = aero.plate_force(w, w_ac, e[b], n[b], A, kp, c.kv_body, c.cf_body, rho)
-        Fs.append(sep), Fac.append(pot)
-    return ca.horzcat(*Fs), ca.horzcat(*Fac), ca.vertcat(*alphas)
+def span_lift_slope(w, e, n, geom):
+    """aerodynamics.ski_lift_slope as it was before issue 17 item 4: from the skis' span across
+    the flow, L |sin beta| + W |cos beta| (aero.ski_span), which grows with the V without
+    limit.  Used only in a subprocess (--span-model-case)."""
+    L, W, A = geom["length"]["ski"], geom["ski_width"], geom["area"]["ski"]
+    return aero.lift_slope(aero.ski_span(w, e, n, L, W) ** 2 / A)
 
 
 V_TABLE_DEG = [0, 15, 30, 35, 40, 45]
@@ -383,7 +361,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     cache = Path(a.cache)
     if a.span_model_case:
-        aero.forces = span_forces
+        aero.ski_lift_slope = span_lift_slope
         c = solve("spanmodel", {}, cache)
         c["table"] = _factor_lists(v_angle.model_factor(load_model(), V_TABLE_DEG))
         c["figure"] = _factor_lists(v_angle.model_factor(load_model(), V_FIGURE_DEG))

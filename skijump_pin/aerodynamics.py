@@ -198,6 +198,15 @@ def _sabs_unit(x):
     return ca.sqrt(x * x + 1e-6)
 
 
+def ski_lift_slope(w, e, n, geom):
+    """The skis' potential lift slope (K_p / kp_ski) in the air flow w.  The V enters through
+    the published data (v_angle.py): the skis' normal force relative to the calibration
+    posture, f(V), bounded where the span model grew without limit; the lift slope stays
+    that of the calibration span."""
+    L, W, A = geom["length"]["ski"], geom["ski_width"], geom["area"]["ski"]
+    return lift_slope(ski_reference_span(L, W) ** 2 / A) * v_angle.factor_of_flow(ski_sin_yaw(w, e, n))
+
+
 def forces(P, V, wind, geom, coeffs: AeroCoefficients = None, rho=RHO):
     """Per-body forces (world frame): at mid-chord "*_cp" (3 x 5) and at the quarter-chord
     points "*_ac" (3 x 5), and the angles of attack.
@@ -221,13 +230,8 @@ def forces(P, V, wind, geom, coeffs: AeroCoefficients = None, rho=RHO):
         wt_abs = ca.sqrt(ca.sumsqr(w - wn * n[b]) + EPS * EPS)
         alphas.append(ca.atan2(-wn, wt_abs))
         if b.startswith("ski"):
-            L, W = geom["length"]["ski"], geom["ski_width"]
             A = geom["area"]["ski"]
-            # The V enters through the published data (v_angle.py): the skis' normal force
-            # relative to the calibration posture, f(V), bounded where the span model grew
-            # without limit; the lift slope stays that of the calibration span.
-            kp = (c.kp_ski * lift_slope(ski_reference_span(L, W) ** 2 / A)
-                  * v_angle.factor_of_flow(ski_sin_yaw(w, e[b], n[b])))
+            kp = c.kp_ski * ski_lift_slope(w, e[b], n[b], geom)
             sep, pot = plate_force(w, w_ac, e[b], n[b], A, kp, c.kv_ski, c.cf_ski, rho)
         else:
             A = geom["area"][b]
