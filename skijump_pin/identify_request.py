@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from typing import Optional, Union
 
 from .request import (DEFAULT_TIME_LIMIT, REQUEST_ID_RE, TIME_LIMIT_RANGE, JumpRequest, RequestError, _num, _obj,
-                      parse_request, request_object)
+                      jump_request_of, request_object)
 
 KINDS = ("jump", "identify")
 MAX_FLIGHTS = 10
@@ -74,14 +74,20 @@ def _measurement_field(message: str, default: str) -> str:
 
 
 def parse_identify_request(obj: Union[dict, bytes, str]) -> IdentifyRequest:
+    """Validate an identification request (a dict, or its JSON as bytes/str)."""
+    return identify_request_of(request_object(obj))
+
+
+def identify_request_of(obj) -> IdentifyRequest:
+    """The ``IdentifyRequest`` of a payload that request_object has read (its size checked)."""
     from .hill import get_hill
     from .identification import DEFAULT_FIT, DEFAULT_NODES, FIT_NAMES
     from .measured import MeasurementError, check_on_hill, flight_from_dict
 
-    obj = _obj(request_object(obj), "", IDENTIFY_KEYS, required=("jumper", "hill", "flights"))
+    obj = _obj(obj, "", IDENTIFY_KEYS, required=("jumper", "hill", "flights"))
     if obj.get("kind", "identify") != "identify":
         raise RequestError("kind", f"must be 'identify' here, got {obj.get('kind')!r:.40}")
-    base = parse_request({k: obj[k] for k in ("jumper", "hill", "air", "request_id") if k in obj})
+    base = jump_request_of({k: obj[k] for k in ("jumper", "hill", "air", "request_id") if k in obj})
     if not isinstance(base.hill, str):
         raise RequestError("hill", "an identification takes a named hill (the flights' frame), not a profile object")
     fl = obj["flights"]
@@ -123,5 +129,5 @@ def parse_service_request(obj: Union[dict, bytes, str]):
     if kind not in KINDS:
         raise RequestError("kind", f"must be one of {', '.join(KINDS)}, got {kind!r:.40}")
     if kind == "identify":
-        return parse_identify_request(obj)
-    return parse_request({k: v for k, v in obj.items() if k != "kind"})
+        return identify_request_of(obj)
+    return jump_request_of({k: v for k, v in obj.items() if k != "kind"})

@@ -509,7 +509,12 @@ def request_object(obj: Union[dict, bytes, str]) -> Any:
 
 def parse_request(obj: Union[dict, bytes, str]) -> JumpRequest:
     """Validate a request (a dict, or its JSON as bytes/str) into a ``JumpRequest``."""
-    obj = _obj(request_object(obj), "", {"jumper", "hill", "wind", "settings", "request_id", "warm_start", "air",
+    return jump_request_of(request_object(obj))
+
+
+def jump_request_of(obj: Any) -> JumpRequest:
+    """The ``JumpRequest`` of a payload that request_object has read (its size checked)."""
+    obj = _obj(obj, "", {"jumper", "hill", "wind", "settings", "request_id", "warm_start", "air",
                                          "takeoff", "profile", "uncertainty", "bodies"}, required=("jumper", "hill"))
     rid = obj.get("request_id")
     if rid is not None and (not isinstance(rid, str) or not REQUEST_ID_RE.fullmatch(rid)):
