@@ -217,7 +217,10 @@ class Slot(threading.Thread):
                         srv._finish_error(job, "job_failed", f"the solver job raised {msg[2]}")
                         return
                     continue
-            if not w.alive() and not heard and not resent:
+            # Once per pass: while a killed worker's memory is torn down, alive() turns False
+            # between two calls, and this loop spins on the closed pipe meanwhile.
+            alive = w.alive()
+            if not alive and not heard and not resent:
                 # Killed as the job was handed over (it still looked alive to _send): the job
                 # never started, so it goes once to a new worker instead of failing.
                 log.warning("worker %d (pid %s) died as it got job %s; sending it to a new one",
@@ -228,7 +231,7 @@ class Slot(threading.Thread):
                 w.conn.send(message)
                 resent = True
                 continue
-            if not w.alive():
+            if not alive:
                 code = w.proc.exitcode if w.proc is not None else None
                 w.kill()
                 self.restarts += 1
