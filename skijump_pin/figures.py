@@ -79,13 +79,16 @@ def plot_jump(result: Result, hill_profile, path, n_postures: int = 6, posture_s
         ax.plot([x, x], [z - 6, z + 12], ls="--", color=color, lw=1.3)
         ax.plot(x, z, "o", color=color, ms=6, label=f"{key} {length:g} m")
         ax.annotate(key, (x, z + 12), ha="center", va="bottom", color=color, fontweight="bold")
-    rp = result.replay_path()
-    if rp is not None:
-        err = result.replay.get("landing_error_m")
-        what = f"lands {err:+.2f} m" if result.replay.get("landed") and err is not None else "no landing"
-        ax.plot(*rp, color="tab:purple", lw=1.6, ls="--", zorder=5,
-                label=f"open-loop replay of the excitations (hip, {what})")
-        ax.plot(rp[0][-1], rp[1][-1], "X", color="tab:purple", ms=9, mec="k", zorder=6)
+    for tracked, color, what in ((False, "tab:purple", "open-loop replay of the excitations"),
+                                 (True, "tab:green", "tracked replay (with feedback)")):
+        rp = result.replay_path(tracked)
+        if rp is None:
+            continue
+        rep = (result.replay.get("tracked") or {}) if tracked else result.replay
+        err = rep.get("landing_error_m")
+        land = f"lands {err:+.2f} m" if rep.get("landed") and err is not None else "no landing"
+        ax.plot(*rp, color=color, lw=1.6, ls="--" if not tracked else ":", zorder=5, label=f"{what} (hip, {land})")
+        ax.plot(rp[0][-1], rp[1][-1], "X", color=color, ms=9, mec="k", zorder=6)
     if np.all(np.isfinite(result.landing_point)):
         ax.plot(*result.landing_point, "*", color="tab:blue", ms=14, mec="k",
                 label=f"landing {result.jump_length:.1f} m")

@@ -43,6 +43,7 @@ from .air import conditions as air_conditions
 from .simulate import T0, Simulator, default_initial_x, interval_errors, locked_start, replay_check, takeoff_to_t0
 from .solutions import NOMINAL_DIR, SOLUTION_FILE, StoredSolution, nearest
 from .solver import Solver, SolverSettings
+from .tracking import collocation_states, tracked_replay
 from .transcription import SUBSTEPS_MAX, Collocation, Discretisation
 
 DEFAULT_WEIGHTS = Weights()  # request.DEFAULT_WEIGHT_*
@@ -328,6 +329,12 @@ def optimise(request: JumpRequest, progress=None, should_stop=None, warm_start: 
                                  local_errors=[float(x) if np.isfinite(x) else None for x in e])
     except RuntimeError as err:  # CVODES gave up (a failed solve's state): say so, never raise
         result.replay = {"landed": False, "error": f"{type(err).__name__}: {err}"[:500]}
+    try:  # about 2-4 s: the same excitations with a feedback that keeps the body on the optimum
+        tx, Xc = collocation_states(stage.colloc, stage.traj)
+        result.replay["tracked"] = jsonable(tracked_replay(sim, result.t, result.excitations, T0 + tx, Xc, job.wind,
+                                                           result.jump_length, result.flight_time))
+    except (RuntimeError, np.linalg.LinAlgError) as err:
+        result.replay["tracked"] = {"landed": False, "error": f"{type(err).__name__}: {err}"[:500]}
     return result
 
 

@@ -4,8 +4,9 @@ Entities (x downhill, y left, z up; metres):
 
 * ``/world/hill/{profile,ground,table,points,marks}``: static hill profile (line in the
   x-z plane), a ground band, the take-off table, and K/HS/HR/P with labels;
-* ``/world/trajectory/{hip,com,replay,landing}``: static trajectory lines (replay: the hip
-  when the optimised excitations are replayed open loop, simulate.replay_check) and the
+* ``/world/trajectory/{hip,com,replay,tracked_replay,landing}``: static trajectory lines
+  (replay: the hip when the optimised excitations are replayed open loop,
+  simulate.replay_check; tracked_replay: with the feedback of tracking.py) and the
   landing point;
 * ``/world/jumper``: moves with the hip (base point) on the ``flight_time`` timeline;
   below it ``body/<link>`` are the URDF's visual boxes placed by Pinocchio forward
@@ -224,10 +225,12 @@ def _log_trajectory(rec, result: Result, model, root="/world/trajectory", color=
         com = np.array([model.com_numeric(q, v)[0] for q, v in zip(result.q, result.v)])
         rec.log(f"{root}/com", rr.LineStrips3D([com], colors=[(148, 103, 189)], radii=0.06,
                                                labels=[f"CoM{lab}"]), static=True)
-    rp = result.replay_path()
-    if rp is not None:  # simulate.replay_check
-        rec.log(f"{root}/replay", rr.LineStrips3D([_xyz(*rp)], colors=[(148, 60, 200)],
-                                                  radii=0.06, labels=[f"open-loop replay{lab}"]), static=True)
+    for name, tracked, rgb, what in (("replay", False, (148, 60, 200), "open-loop replay"),
+                                     ("tracked_replay", True, (44, 160, 44), "tracked replay")):
+        rp = result.replay_path(tracked)  # simulate.replay_check, tracking.tracked_replay
+        if rp is not None:
+            rec.log(f"{root}/{name}", rr.LineStrips3D([_xyz(*rp)], colors=[rgb], radii=0.06,
+                                                      labels=[f"{what}{lab}"]), static=True)
     if np.all(np.isfinite(result.landing_point)):
         x, z = result.landing_point
         rec.log(f"{root}/landing", rr.Points3D([(x, 0.0, z)], radii=1.0, colors=[color],

@@ -192,9 +192,10 @@ class Result:
         """(N, 3) positions of a model frame."""
         return self.frames[:, :, self.frame_names.index(name)]
 
-    def replay_path(self):
-        """(x, z) arrays of the replayed hip path (simulate.replay_check), or None."""
-        p = self.replay.get("path")
+    def replay_path(self, tracked: bool = False):
+        """(x, z) arrays of the replayed hip path (simulate.replay_check; tracked: with the
+        feedback of tracking.py), or None."""
+        p = ((self.replay.get("tracked") or {}) if tracked else self.replay).get("path")
         if not p or len(p.get("base_x_m", [])) < 2:
             return None
         return np.asarray(p["base_x_m"], float), np.asarray(p["base_z_m"], float)
@@ -359,6 +360,13 @@ def summary_table(result: Result) -> str:
             rows.append(("open-loop replay", f"lands {err:+.2f} m from the optimised landing"))
         else:
             rows.append(("open-loop replay", r.replay.get("error") or "did not land within 1 s of the optimised landing"))
+        tr = r.replay.get("tracked") or {}
+        if tr.get("landed") and tr.get("landing_error_m") is not None and math.isfinite(tr["landing_error_m"]):
+            rows.append(("tracked replay", f"lands {tr['landing_error_m']:+.2f} m from the optimised landing with "
+                                           f"excitation corrections {tr['correction_rms']:.3f} RMS "
+                                           f"(largest {tr['correction_max']:.2f})"))
+        elif tr:
+            rows.append(("tracked replay", tr.get("error") or "did not land within 1 s of the optimised landing"))
         if r.replay.get("local_error_max") is not None:
             rows.append(("local error", f"{r.replay['local_error_max']:.1e} (scaled, largest) at t = "
                                         f"{r.replay.get('local_error_at_s', float('nan')):.2f} s"))

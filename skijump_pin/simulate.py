@@ -63,13 +63,16 @@ class Simulator:
         return float(np.min(self.gaps(x[:flight.NQ]).full()))
 
     def run(self, x0, t_grid=None, U=None, wind=(0.0, 0.0), t_max=8.0, max_step=0.01, t_tol=1e-5,
-            interpolation="previous"):
+            interpolation="previous", policy=None):
         """Integrate from x0 (at t = T0) with the controls U on t_grid.
 
         interpolation "previous": U[k] on [t_grid[k], t_grid[k+1]) (len(U) < len(t_grid));
         "linear": U[k] at t_grid[k], linear in between (len(U) == len(t_grid)).
         t_grid/U default to constant zero excitation; after the grid's end the last
-        control is held.  Stops at landing or at T0 + t_max."""
+        control is held.  policy(t, x) -> du, if given, is a feedback's correction of them,
+        sampled at the start of each step, held over it and added to the excitations
+        there, the sum clipped to 0..1 (tracking.TrackingPolicy).  Stops at
+        landing or at T0 + t_max."""
         if U is None:
             t_grid, U = np.array([T0, T0 + t_max]), np.zeros((1, flight.NU))
         t_grid, U = np.asarray(t_grid, float), np.atleast_2d(np.asarray(U, float))
@@ -101,10 +104,15 @@ class Simulator:
             seg_end = t_grid[k + 1] if k < n_seg else t_end
             seg_end = min(seg_end, t_end)
             h = min(max_step, seg_end - t)
-            ua = u_at(t, k)
+            du = None if policy is None else policy(t, x)
+
+            def u_fb(tt):  # the grid's excitations, with the feedback's correction in 0..1
+                return u_at(tt, k) if du is None else np.clip(u_at(tt, k) + du, 0.0, 1.0)
+
+            ua = u_fb(t)
 
             def advance(dt):
-                return self._advance(x, ua, u_at(t + dt, k), wind, dt)
+                return self._advance(x, ua, u_fb(t + dt), wind, dt)
 
             x_new = advance(h)
             if self._gap(x_new) <= 0:  # contact within this step: bisect its time
@@ -116,13 +124,13 @@ class Simulator:
                     else:
                         hi = mid
                 x_land = advance(hi)
-                ts.append(t + hi), xs.append(x_land), us.append(u_at(t + hi, k))
+                ts.append(t + hi), xs.append(x_land), us.append(u_fb(t + hi))
                 xm = float(self.measure(x_land[:flight.NQ]))
                 return Simulation(np.array(ts), np.array(xs), np.array(us), True,
                                   float(self.hill.length(xm)), xm)
             t += h
             x = x_new
-            ts.append(t), xs.append(x.copy()), us.append(u_at(t, k))
+            ts.append(t), xs.append(x.copy()), us.append(u_fb(t))
         return Simulation(np.array(ts), np.array(xs), np.array(us), False, float("nan"), float("nan"))
 
 
@@ -135,6 +143,11 @@ def replay_check(sim: Simulator, t, x0, U, wind, jump_length, flight_time, n_pat
     where the optimiser exploits the coarse grid's defects.  `path` holds the replayed
     hip trajectory (at most n_path points) for figures and recordings."""
     s = sim.run(x0, t, U, wind, t_max=flight_time - T0 + 1.0, interpolation="linear")
+    return landing_report(s, jump_length, flight_time, n_path)
+
+
+def landing_report(s: Simulation, jump_length, flight_time, n_path: int = 200) -> dict:
+    """A replay's landing against the optimised one, and its hip path (at most n_path points)."""
     idx = np.unique(np.linspace(0, len(s.t) - 1, min(n_path, len(s.t))).round().astype(int))
     return {"landed": bool(s.landed), "jump_length_m": s.jump_length,
             "landing_error_m": s.jump_length - jump_length,

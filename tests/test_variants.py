@@ -272,9 +272,11 @@ def test_each_variant_solves_its_default_case(solved, bodies):
             assert r.coordinate(c)[0] == pytest.approx(default_initial_x()[0][COORDINATES.index(c)], abs=1e-9)
 
 
-# Measured at 26 nodes, uniform mesh (docs/variants.md, "Limits"): the open-loop replay
-# through the pitch-unstable flight misses by more than 2 m for these variants; the
-# near-tangent landing turns 0.2 m of height into 2 m of length.
+# Measured at 26 nodes, uniform mesh (docs/variants.md, "Replays"): the open-loop replay
+# through the pitch-unstable flight misses by more than 2 m for these variants: a pitch
+# difference grows 100-170 fold over the flight, 1e-4 rad at t0 moves the landing
+# 0.12-0.75 m, and finer meshes or a higher order do not bring it under 2 m at 26 nodes.
+# The tracked replay (next test) lands within 0.3 m.
 REPLAY_MISSES = {2: "measured +2.32 m at 26 nodes", 3: "measured +4.10 m at 26 nodes",
                  4: "measured +2.04 m at 26 nodes (-1.75 m with the former span model of the V)"}
 
@@ -286,6 +288,18 @@ def test_each_variant_replay_lands_within_2_m(solved, bodies):
     r = solved[bodies]
     assert r.replay["landed"], r.replay
     assert abs(r.replay["landing_error_m"]) < 2.0, r.replay
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("bodies", [b for b in B.BODIES if b != B.POINT_MASS])  # the point mass: no pitch
+def test_each_variant_tracked_replay_lands_within_2_m(solved, bodies):
+    # The same excitations with the feedback of tracking.py, which holds the pitch-unstable
+    # flight on the optimised motion: measured +0.00 / +0.04 / +0.06 / +0.27 m for 1-4
+    # bodies with corrections of at most 0.1 % RMS of the excitations' range.
+    tr = solved[bodies].replay["tracked"]
+    assert tr["landed"], tr
+    assert abs(tr["landing_error_m"]) < 2.0, tr
+    assert tr["correction_rms"] < 0.01 and tr["correction_max"] < 0.1, tr
 
 
 @pytest.mark.slow
