@@ -15,7 +15,9 @@ clipped to 0..1), until the skis touch the hill.  Every formulation starts from 
 same trajectory: the NDI ones (reduced, closed_loop) from its states and excitations
 (Formulation.from_physical), the torque one from its states and the joint torques that
 drive the body along it (formulations/torque.guess_from_physical: Pinocchio's RNEA at
-the simulator's own accelerations, less the aerodynamic force).  --sigma 0 gives the
+the simulator's own accelerations, less the aerodynamic force), the muscle-driven one
+(formulations/muscle_driven.py: the muscles on the joints without NDI) from its states
+and excitations.  --sigma 0 gives the
 job's guess (the posture held) for every start.
 
 Each formulation solves on the given grid directly, from the simulation (no coarse
@@ -29,7 +31,7 @@ jump length and the cost's terms.  The report gives per grid and formulation the
 success rate, iterations, times and lengths, and how many runs reach the best optimum
 found: within BEST_M of the length of the converged run with the lowest objective of the
 same problem on that grid (reduced and closed_loop are one problem; each torque
-weighting is another, without muscles).
+weighting is another, without muscles; each muscle-driven weighting another, without NDI).
 """
 from __future__ import annotations
 
@@ -212,9 +214,10 @@ def best_lengths(rows) -> dict:
 
 
 def problem_of(spec: str) -> str:
-    """NDI formulations of one weighting share a problem; each torque weighting is one."""
+    """NDI formulations of one weighting share a problem; each weighting of the torque and
+    of the muscle-driven formulation (other physics: without NDI) is one of its own."""
     name, _, effort = spec.partition("@")
-    return spec if name == "torque" else f"muscles@{effort}"
+    return spec if name in ("torque", "muscle_driven") else f"muscles@{effort}"
 
 
 def summarise(rows) -> list:
@@ -244,7 +247,8 @@ def summarise(rows) -> list:
     return out
 
 
-FORM_ORDER = {"reduced": 0, "closed_loop": 1, "torque": 2, "torque@0.01": 3}
+FORM_ORDER = {"reduced": 0, "closed_loop": 1, "torque": 2, "torque@0.01": 3, "muscle_driven": 4,
+              "muscle_driven@0.01": 5}
 
 
 def print_table(rows) -> None:
@@ -284,7 +288,8 @@ def plot(rows, path) -> None:
 
     grids = sorted({r["nodes"] for r in rows})
     fig, axes = plt.subplots(1, len(grids), figsize=(5.5 * len(grids), 4.2), squeeze=False)
-    colours = {"reduced": "tab:blue", "closed_loop": "tab:green", "torque": "tab:red", "torque@0.01": "tab:orange"}
+    colours = {"reduced": "tab:blue", "closed_loop": "tab:green", "torque": "tab:red", "torque@0.01": "tab:orange",
+               "muscle_driven": "tab:purple", "muscle_driven@0.01": "tab:brown"}
     for ax, n in zip(axes[0], grids):
         for f in sorted({r["formulation"] for r in rows}, key=lambda f: FORM_ORDER.get(f, 9)):
             rs = [r for r in rows if r["nodes"] == n and r["formulation"] == f and isinstance(r["start"], int)]

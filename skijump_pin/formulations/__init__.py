@@ -7,6 +7,7 @@ Each module builds a base.Formulation from the jumper model and its aerodynamics
     implicit      reduced, with the fibre velocities algebraic (force equilibria)
     implicit_body reduced, with the uncontrolled accelerations algebraic (RNEA residual)
     torque        joint torques as controls, Pinocchio ABA, 14 states (no muscles)
+    muscle_driven the muscles' torques on the joints, Pinocchio ABA, 30 states (no NDI)
     locked        reduced with joints locked: the variants with 1-3 bodies (bodies.py)
 """
 from __future__ import annotations
@@ -15,7 +16,7 @@ from importlib import import_module
 
 from ..bodies import DEFAULT_BODIES
 
-FORMULATIONS = ("reduced", "closed_loop", "implicit", "implicit_body", "torque")
+FORMULATIONS = ("reduced", "closed_loop", "implicit", "implicit_body", "torque", "muscle_driven")
 
 
 LOCKABLE = ("reduced",)  # the formulations with a variant of fewer bodies (locked.py)
