@@ -1,10 +1,17 @@
 """Benchmark: the NDI formulations against torque-driven dynamics from the same guesses
 (issue 19; docs/ndi_vs_torque.md has the setup and the measurements).
 
-Run by hand:
-  .venv/bin/python benchmarks/bench_ndi_torque.py --nodes 26,101 --starts 20 \
-      --formulations reduced,closed_loop,torque --json out.json
-  .venv/bin/python benchmarks/bench_ndi_torque.py --report a.json,b.json [--figure f.png]
+Run by hand (as measured for docs/ndi_vs_torque.md, one process per line):
+  .venv/bin/python benchmarks/bench_ndi_torque.py --nodes 26 --starts 20 \
+      --formulations reduced,closed_loop,torque,torque@0.01 --json n26.json
+  .venv/bin/python benchmarks/bench_ndi_torque.py --nodes 101 --starts 10 \
+      --formulations reduced,closed_loop,torque,torque@0.01 --json n101.json
+  .venv/bin/python benchmarks/bench_ndi_torque.py --nodes 26 --starts 20 \
+      --formulations reduced,muscle_driven --json md26.json
+  .venv/bin/python benchmarks/bench_ndi_torque.py --report n26.json,n101.json,md26.json \
+      [--markdown] [--figure f.png]
+(--report keeps only the starts that every formulation of a grid ran: report runs with
+different formulations at one grid separately.)
 
 The problem is the default request's (70 kg, 1.84 m, Okurayama, no wind, the default
 weights, Eq. 7's initial state at t0).  Start s is one forward simulation (CVODES, the
@@ -339,11 +346,11 @@ def main():
     ap.add_argument("--nodes", default="26,101")
     ap.add_argument("--starts", type=int, default=20)
     ap.add_argument("--first", type=int, default=0, help="the first start's seed")
-    ap.add_argument("--formulations", default="reduced,closed_loop,torque",
+    ap.add_argument("--formulations", default="reduced,closed_loop,torque,torque@0.01",
                     help="comma-separated; NAME@W: with the effort weight W (torque@0.01)")
     ap.add_argument("--sigma", type=float, default=0.2, help="standard deviation of the excitation offsets (0..1 units)")
     ap.add_argument("--max-iter", type=int, default=3000)
-    ap.add_argument("--time-limit", type=float, default=1800.0, help="IPOPT's wall limit per run, s")
+    ap.add_argument("--time-limit", type=float, default=600.0, help="IPOPT's wall limit per run, s (the job's)")
     ap.add_argument("--json", default=None, help="write the rows here (after every run)")
     ap.add_argument("--report", default=None, help="comma-separated JSON files of earlier runs: table only")
     ap.add_argument("--figure", default=None, help="write the iterations-length figure here")
