@@ -17,8 +17,8 @@ matrix exponential of [[A, B], [0, 0]] dt, Van Loan 1978), the discrete Riccati
 recursion backward from the landing, and the corrections -K (x - x*) held over each
 step, added to the optimised excitations (linear over the step, as optimised) and the sum
 clipped to the excitations' range 0..1.  x* is the collocation polynomial of each
-interval (through its start, its carried collocation points and, for Radau, its end: the
-states the NLP's dynamics hold at), u* linear between the nodes, as the excitations are
+interval (through its start, its carried collocation points and its end: the states the
+NLP's dynamics hold at), u* linear between the nodes, as the excitations are
 optimised.  Linear states between the nodes are not a motion the body can fly: on the
 26-node default the feedback then fights the interpolation (measured in
 docs/variants.md).  The muscle states carry no weight of their own.
@@ -88,14 +88,12 @@ def collocation_states(colloc, traj, per_interval: int = 8) -> tuple:
     """(times from the start, physical states (M, NX)) of a collocation solution (colloc: a
     transcription.Collocation, traj its unpack) at per_interval equal steps of every
     collocation interval: each interval's polynomial through its start state, its carried
-    collocation points and (stiffly accurate schemes) its end state, in physical units."""
-    form, sch = colloc.form, colloc.sch
+    collocation points and its end state (on the polynomial for every scheme: Radau's last
+    point, Legendre's continuity, the trapezoidal rule's line), in physical units."""
+    form = colloc.form
     t = colloc.state_times(traj["T"])
     Xn = form.physical_trajectory(traj["X"])
-    tau = np.concatenate([[0.0], sch.tau[:colloc.nc]])
-    carried_end = colloc.nc < sch.d  # Radau: the last point is the next node
-    if carried_end:
-        tau = np.append(tau, 1.0)
+    tau = np.concatenate([[0.0], colloc.sch.tau[:colloc.nc], [1.0]])
     s = np.arange(per_interval) / per_interval
     # Lagrange basis of the points tau at s: L[i, j] = l_j(s_i)
     L = np.ones((len(s), len(tau)))
@@ -105,11 +103,9 @@ def collocation_states(colloc, traj, per_interval: int = 8) -> tuple:
                 L[:, j] *= (s - tau[r]) / (tau[j] - tau[r])
     times, states = [], []
     for k in range(len(t) - 1):
-        pts = [Xn[k]] + [form.physical_trajectory(traj["Z"][j, k][None, :])[0] for j in range(colloc.nc)]
-        if carried_end:
-            pts.append(Xn[k + 1])
+        Zk = form.physical_trajectory(traj["Z"][:, k]) if colloc.nc else np.zeros((0, Xn.shape[1]))
         times.append(t[k] + s * (t[k + 1] - t[k]))
-        states.append(L @ np.array(pts))
+        states.append(L @ np.vstack([Xn[k], Zk, Xn[k + 1]]))
     return np.concatenate(times + [[t[-1]]]), np.vstack(states + [Xn[-1:]])
 
 
