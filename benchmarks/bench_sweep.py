@@ -73,9 +73,9 @@ def main(argv=None):
     sp = spec(a.n, a.nodes)
     out = []
     with tempfile.TemporaryDirectory() as tmp:
-        for s in a.setups.split(","):
+        for k, s in enumerate(a.setups.split(",")):  # each run its own folder: a repeat starts empty too
             n_srv, n_wrk = (int(v) for v in s.split("x"))
-            out.append(run_setup(n_srv, n_wrk, sp, Path(tmp)))
+            out.append(run_setup(n_srv, n_wrk, sp, Path(tmp) / f"run{k}"))
             print(f"  {out[-1]['setup']}: {out[-1]['wall_s']:.0f} s", flush=True)
     base = out[0]["wall_s"]
     print(f"\n{'setup':<28}{'rows':>5}{'ok':>4}{'wall s':>9}{'jumps/min':>11}{'reply s':>9}{'speed-up':>10}  by server")

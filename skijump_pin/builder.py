@@ -22,6 +22,7 @@ from .ocp.problem import FlightProblem, ProblemSettings, Weights
 from .ocp.solver import Solver, SolverSettings
 from .ocp.transcription import Collocation, Discretisation
 from .physics import environment, flight
+from .physics.aero_params import AERO_SCALES, AERODYNAMICS
 from .physics.air import DEFAULT_TEMPERATURE_C
 from .physics.air import conditions as air_conditions
 from .physics.hill import FIELD_HILLS, HILLS, get_hill
@@ -105,7 +106,8 @@ def request_params(request: JumpRequest, x0=None) -> dict:
     return {"mass": a.mass, "height": a.height, "ski_length": a.ski_length, "equipment_mass": a.equipment_mass,
             "wind_u": request.wind.u, "wind_w": request.wind.w,
             "initial": initial, "weights": weights, "rho": resolve_air(request)["rho"],
-            "profile": {} if request.profile is None else request.profile.values()}
+            "profile": {} if request.profile is None else request.profile.values(),
+            "aero_scale": AERO_SCALES[request.aerodynamics]}
 
 
 def problem_key(problem: FlightProblem, colloc: Collocation) -> dict:
@@ -150,13 +152,14 @@ class Job:
         self.problem = flight_problem(self.model.structure_key, request.hill, problem)
         self.wind = (request.wind.u, request.wind.w)
         self.air = resolve_air(request)
-        self.env = environment.vector(self.model, self.wind, self.air["rho"])
+        self.env = environment.vector(self.model, self.wind, self.air["rho"], AERODYNAMICS[request.aerodynamics])
         self.profile = None
         if request.profile is not None:  # the athlete's identified parameters (identification.py)
             self.env = environment.with_parameters(self.model, self.env, request.profile.values())
             self.profile = request.profile.to_dict()
         self.sim = simulator(request.jumper, request.hill, self.air["rho"],
-                              None if request.profile is None else tuple(self.env), self.locked)
+                              None if request.profile is None else tuple(self.env), self.locked,
+                              AERODYNAMICS[request.aerodynamics])
         self.takeoff = None
         if request.takeoff is not None:  # the coach's take-off, flown to t0 with the posture held
             self.x0, self.u0, edge = takeoff_to_t0(self.sim, request.takeoff, self.wind)
@@ -228,10 +231,13 @@ class Job:
 @functools.lru_cache(maxsize=8)
 
 
-def simulator(a: Anthropometry, hill_key, rho: float, env: tuple | None = None, locked: tuple = ()) -> Simulator:
+def simulator(a: Anthropometry, hill_key, rho: float, env: tuple | None = None, locked: tuple = (),
+              coeffs=None) -> Simulator:
     """The replay's integrator; env: a profile's environment (flight.FlightOptions.env);
-    locked: the variant's locked joints (bodies.py), so the replay flies the same model."""
-    return Simulator(jumper_model(a), get_hill(hill_key), flight.FlightOptions(rho=rho, env=env, locked=locked))
+    locked: the variant's locked joints (bodies.py), so the replay flies the same model;
+    coeffs: the request's aerodynamic set (None: the calibration)."""
+    return Simulator(jumper_model(a), get_hill(hill_key),
+                     flight.FlightOptions(rho=rho, coeffs=coeffs, env=env, locked=locked))
 
 
 def hill_key_of(name: str):

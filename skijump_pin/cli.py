@@ -71,6 +71,7 @@ def cmd_simulate(args) -> int:
     from .physics.simulate import simulate_fixed_posture
 
     from .jumper.bodies import POINT_MASS, locked_indices
+    from .physics.aero_params import AERODYNAMICS
 
     req = request_from_args(args)
     if req.bodies == POINT_MASS:
@@ -78,7 +79,8 @@ def cmd_simulate(args) -> int:
               "`skijump optimise --bodies 0` flies it", file=sys.stderr)
         return 2
     s = simulate_fixed_posture(load_model(anthropometry=req.jumper), get_hill(req.hill),
-                               (req.wind.u, req.wind.w), dict(req.settings.initial), locked_indices(req.bodies))
+                               (req.wind.u, req.wind.w), dict(req.settings.initial), locked_indices(req.bodies),
+                               AERODYNAMICS[req.aerodynamics])
     out = {"landed": s.landed, "jump_length_m": s.jump_length, "flight_time_s": s.flight_time}
     print(json.dumps(out) if args.json else
           f"fixed-posture jump: {s.jump_length:.1f} m, flight time {s.flight_time:.2f} s")

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .jumper.anthropometry import Anthropometry
 from .jumper.bodies import BODIES_RANGE, DEFAULT_BODIES
+from .physics.aero_params import AERODYNAMICS, DEFAULT_AERODYNAMICS
 from .physics.air import PRESSURE_RANGE, RHO_RANGE, TEMPERATURE_RANGE
 from .request import (DEFAULT_MAX_ITER, DEFAULT_NODES, DEFAULT_REFINE_TOL, DEFAULT_SUBSTEPS, DEFAULT_TIME_LIMIT,
                       DEFAULT_WEIGHT_EFFORT, DEFAULT_WEIGHT_LENGTH, DEFAULT_WEIGHT_SMOOTH, MAX_PAYLOAD_BYTES, SCHEMES,
@@ -29,7 +30,7 @@ OPTION_FIELDS = {
     "max_iter": "settings.max_iter", "refine_tol": "settings.refine_tol", "time_limit": "settings.time_limit_s",
     "capacity": "settings.capacity",
     "w_length": "settings.weights.length", "w_effort": "settings.weights.effort",
-    "w_smooth": "settings.weights.smooth", "bodies": "bodies",
+    "w_smooth": "settings.weights.smooth", "bodies": "bodies", "aerodynamics": "aerodynamics",
     "speed": "takeoff.speed_kmh", "push": "takeoff.perpendicular_m_s", "pitch_rate": "takeoff.pitch_rate_deg_s",
     "temperature": "air.temperature_c", "pressure": "air.pressure_hpa", "rho": "air.rho",
 }
@@ -68,6 +69,9 @@ def add_request_args(p: argparse.ArgumentParser) -> None:
     _opt(p, "--bodies", type=int, default=DEFAULT_BODIES,
                    help=f"rigid bodies of the jumper model, {BODIES_RANGE[0]}..{BODIES_RANGE[1]} (default "
                         f"{DEFAULT_BODIES}; fewer lock joints, 0 is a point mass: docs/variants.md)")
+    _opt(p, "--aerodynamics", default=DEFAULT_AERODYNAMICS,
+         help=f"the aerodynamic set, one of {', '.join(AERODYNAMICS)} (default {DEFAULT_AERODYNAMICS}; "
+              "field2014: today's jumpers, identified from the 2013/14 World Cup, docs/field_aero.md)")
     _opt(p, "--nodes", type=int, default=DEFAULT_NODES,
                    help=f"collocation points (default {DEFAULT_NODES}, the paper's)")
     _opt(p, "--scheme", default=Settings().scheme, help=f"one of {', '.join(SCHEMES)} (default {Settings().scheme})")
@@ -209,7 +213,8 @@ def request_dict(args) -> dict:
         if base is not None:
             return dest in given
         # absent = the four-body model, the unbounded torques
-        return (dest != "bodies" or v != DEFAULT_BODIES) and (dest != "capacity" or v)
+        return (dest != "bodies" or v != DEFAULT_BODIES) and (dest != "capacity" or v) \
+            and (dest != "aerodynamics" or v != DEFAULT_AERODYNAMICS)
 
     d = copy.deepcopy(base) if base is not None else {}
     for dest, path in OPTION_FIELDS.items():

@@ -23,7 +23,7 @@ from .jumper.anthropometry import Anthropometry
 from .ocp.problem import Weights
 from .ocp.solutions import StoredSolution
 from .ocp.transcription import Discretisation
-from .physics import environment
+from .physics import aero_params, environment
 from .physics.simulate import default_initial_x, locked_start
 
 STEP = 1.0  # "near" units (solutions.distance) per first step
@@ -47,7 +47,8 @@ def stored_parameters(job: Job, sol: StoredSolution) -> np.ndarray:
     a = Anthropometry(mass=r["mass"], height=r["height"], ski_length=r["ski_length"],
                       equipment_mass=r["equipment_mass"])
     model = jumper_model(a)
-    env = environment.vector(model, (r["wind_u"], r["wind_w"]), r["rho"])
+    env = environment.vector(model, (r["wind_u"], r["wind_w"]), r["rho"],
+                             aero_params.scaled(aero_params.COEFFS, r.get("aero_scale", 1.0)))
     if r.get("profile"):
         env = environment.with_parameters(model, env, r["profile"])
     x0, u0 = default_initial_x(dict(r["initial"]))

@@ -313,9 +313,10 @@ def _from_result(job: Job, earlier: Result, kind: str) -> dict:
 
 def anchor_request(request: JumpRequest) -> JumpRequest:
     """The request's anchor: the default jumper from the paper's Eq. (7) state in calm air
-    and the default air, on the request's hill with its settings (grid, weights, bodies):
-    a problem the simulated guess is known to solve on both named hills (docs/benchmarks.md),
-    and the same NLP as the request (only p differs)."""
+    and the default air, on the request's hill with its settings (grid, weights, bodies)
+    and aerodynamic set: a problem the simulated guess is known to solve on both named hills
+    with both sets (docs/benchmarks.md; a set's anchor continued to the other set failed for
+    the two-body variant at 26 nodes), and the same NLP as the request (only p differs)."""
     return replace(request, jumper=Anthropometry(), wind=Wind(), air=Air(), takeoff=None, profile=None,
                    uncertainty=None, warm_start=None, settings=replace(request.settings, initial=MappingProxyType({})))
 
@@ -449,7 +450,7 @@ def make_result(model, hill, request: JumpRequest, stage: Stage, stats: dict, it
         settings={"nodes": d.nodes, "scheme": d.scheme, "substeps": d.substeps,
                   "mesh": list(d.mesh) if d.mesh is not None else None,
                   "formulation": stage.colloc.problem.settings.formulation, "bodies": request.bodies,
-                  "capacity": stage.colloc.problem.settings.capacity,
+                  "aerodynamics": request.aerodynamics, "capacity": stage.colloc.problem.settings.capacity,
                   "weights": {"length": w.length, "effort": w.effort, "smooth": w.smooth},
                   "tol": stats.get("tol"), "initial": dict(request.settings.initial)},
         solver=stats, iterations=iterations, where=lm["where"])

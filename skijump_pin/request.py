@@ -23,6 +23,10 @@ The request (JSON object; all lengths in m, masses in kg, speeds in m/s)::
       },
       "bodies": 4,                       # optional: 4 (default) .. 1 rigid bodies, 0 a point
                                          # mass (skijump_pin/jumper/bodies.py, docs/variants.md)
+      "aerodynamics": "field2014",       # optional: the aerodynamic set (physics/aero_params.py
+                                         # AERODYNAMICS: "field2014", the default, today's
+                                         # jumpers identified from the 2013/14 World Cup;
+                                         # "mueller1996", the paper's; docs/field_aero.md)
       "request_id": "coach-7.run_3",     # optional, echoed back, never a file name
       "warm_start": "3f2a...e9"          # optional: job id (32 hex digits) of a result stored
     }                                    # by the server that gets the request; the solve
@@ -81,6 +85,7 @@ DEFAULT_TIME_LIMIT = 300.0
 MAX_ITER_RANGE = (1, 3000)
 DEFAULT_MAX_ITER = 1000
 from .physics import initial_state as _initial_state  # noqa: E402  (one source of the ranges)
+from .physics.aero_params import AERODYNAMICS, DEFAULT_AERODYNAMICS  # noqa: E402
 
 REQUEST_ID_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
 JOB_ID_RE = re.compile(r"[0-9a-f]{32}")  # the service's job ids (uuid4 hex)
@@ -213,9 +218,10 @@ class JumpRequest:
     warm_start: Optional[str] = None  # job id of a stored result to start from
     air: Air = field(default_factory=Air)
     takeoff: Optional[Takeoff] = None  # None: the paper's Eq. (7) state at t0 (settings.initial)
-    profile: Optional[Profile] = None  # None: the calibrated aerodynamics and the anthropometric masses
+    profile: Optional[Profile] = None  # None: the set's aerodynamics and the anthropometric masses
     uncertainty: Optional[Uncertainty] = None  # None: no sensitivities
     bodies: int = DEFAULT_BODIES  # bodies.py: the variant of the jumper model
+    aerodynamics: str = DEFAULT_AERODYNAMICS  # aero_params.AERODYNAMICS: the set of the forces
 
     def to_dict(self, include_id: bool = True) -> dict:
         """Canonical JSON-able form (defaults filled in); parse_request(to_dict()) == self."""
@@ -251,6 +257,7 @@ class JumpRequest:
             d["settings"]["capacity"] = True
         if self.bodies != DEFAULT_BODIES:  # only when not the default: earlier requests keep their hash
             d["bodies"] = self.bodies
+        d["aerodynamics"] = self.aerodynamics  # always: the default set changed (0.4.0), old hashes must not match
         if self.warm_start is not None:  # part of the hash: another start may find another optimum
             d["warm_start"] = self.warm_start
         air = {k: v for k, v in dataclasses.asdict(self.air).items() if v is not None}
@@ -326,6 +333,13 @@ def check_object(value, path, allowed, required=()):
 def _tname(v):
     return {dict: "an object", list: "an array", str: "a string", bool: "a boolean",
             type(None): "null", int: "an integer", float: "a number"}.get(type(v), type(v).__name__)
+
+
+def check_choice(value, path, choices):
+    """value if it is one of the strings choices, else RequestError naming them."""
+    if not isinstance(value, str) or value not in choices:
+        raise RequestError(path, f"must be one of {', '.join(choices)}, got {value!r:.80}")
+    return value
 
 
 def check_number(value, path, lo, hi, unit="", integer=False):
@@ -524,7 +538,8 @@ def parse_request(obj: Union[dict, bytes, str]) -> JumpRequest:
 def jump_request_of(obj: Any) -> JumpRequest:
     """The ``JumpRequest`` of a payload that request_object has read (its size checked)."""
     obj = check_object(obj, "", {"jumper", "hill", "wind", "settings", "request_id", "warm_start", "air",
-                                         "takeoff", "profile", "uncertainty", "bodies"}, required=("jumper", "hill"))
+                                         "takeoff", "profile", "uncertainty", "bodies", "aerodynamics"},
+                       required=("jumper", "hill"))
     rid = obj.get("request_id")
     if rid is not None and (not isinstance(rid, str) or not REQUEST_ID_RE.fullmatch(rid)):
         raise RequestError("request_id", "must be a string of 1..64 characters of [A-Za-z0-9_.-] "
@@ -546,8 +561,11 @@ def jump_request_of(obj: Any) -> JumpRequest:
     unc = _parse_uncertainty(obj["uncertainty"]) if obj.get("uncertainty") is not None else None
     bodies = check_number(obj["bodies"], "bodies", *BODIES_RANGE, integer=True) if obj.get("bodies") is not None \
         else DEFAULT_BODIES
+    aero = check_choice(obj["aerodynamics"], "aerodynamics", tuple(AERODYNAMICS)) \
+        if obj.get("aerodynamics") is not None else DEFAULT_AERODYNAMICS
     req = JumpRequest(jumper=jumper, hill=hill, wind=wind, settings=settings, request_id=rid, warm_start=warm,
-                      air=air, takeoff=takeoff, profile=profile, uncertainty=unc, bodies=bodies)
+                      air=air, takeoff=takeoff, profile=profile, uncertainty=unc, bodies=bodies,
+                      aerodynamics=aero)
     check_consistent(req)
     return req
 

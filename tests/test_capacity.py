@@ -98,8 +98,9 @@ def test_the_law_torques_are_the_results_joint_torques_and_the_option_off_is_the
     # The shipped optimum (of the unbounded problem) fits the problem with the option off
     # and re-converges at once: off is the same NLP.  The formulation's NDI torques are
     # the joint torques a result reports (flight.dynamics, the closed loop's Eq. 4).
-    r = optimise(default_request(), print_level=0, problem=ProblemSettings(capacity=False))
-    sol = StoredSolution.load(NOMINAL_DIR / SOLUTION_FILE)
+    # The paper's set: its shipped optimum is the one docs/ndi_vs_torque.md measured (off.env()'s multipliers).
+    r = optimise(default_request(aerodynamics="mueller1996"), print_level=0, problem=ProblemSettings(capacity=False))
+    sol = StoredSolution.load(NOMINAL_DIR / "mueller1996" / SOLUTION_FILE)
     assert r.solver["started_from"]["kind"] == "nominal" and r.solver["iterations"] <= 3
     assert r.jump_length == pytest.approx(sol.meta["jump_length_m"], abs=0.01)
     off, on = problem(capacity=False), problem(capacity=True)
@@ -134,7 +135,7 @@ def test_the_bounded_optimum_keeps_the_torques_within_the_capacity():
     # states on its refined mesh (no optimum of the bounded problem is stored).  Where the bound is active the
     # law's torque sits on it, nowhere beyond it by more than the solver's tolerance
     # (1e-5 in units of TORQUE_SCALE: 1e-3 N m; 1e-2 allowed).
-    r = optimise(default_request(settings=Settings(capacity=True)), print_level=0)
+    r = optimise(default_request(aerodynamics="mueller1996", settings=Settings(capacity=True)), print_level=0)
     assert r.solver["status"] in OK and r.settings["capacity"] is True
     assert r.solver["started_from"]["kind"] == "nominal" and r.solver["start"] == "resume"  # on its mesh
     P = problem(capacity=True)

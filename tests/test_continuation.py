@@ -26,7 +26,9 @@ def _job(request):
 def test_the_nominal_optimums_parameters_are_rebuilt_exactly_from_its_request_numbers():
     job = _job(default_request())
     sol, d = nearest([NOMINAL_DIR], problem_key(job.problem, job.solver(job.disc, "neighbour").colloc), job.params)
-    assert sol is not None and d == 0.0 and sol.p is None  # shipped before optima kept their p
+    assert sol is not None and d == 0.0
+    np.testing.assert_allclose(continuation.stored_parameters(job, sol), job.p, rtol=0, atol=1e-12)
+    sol.p = None  # an optimum stored before optima kept their p: rebuilt from its request numbers
     np.testing.assert_allclose(continuation.stored_parameters(job, sol), job.p, rtol=0, atol=1e-12)
 
 
@@ -73,12 +75,44 @@ def test_continuation_reaches_the_requests_own_optimum(tmp_path):
 @pytest.mark.slow
 def test_a_take_off_request_far_from_the_shipped_optimum_converges():
     """A coach's request of the grid (benchmarks/bench_requests.py, row 4) that failed
-    before continuation: 3.1 near units from the shipped optimum (beyond NEAR_MAX: a cold
-    start, which ended at the job's 1000 iterations)."""
+    before continuation: 3.1 near units from the shipped default optimum (beyond NEAR_MAX: a cold
+    start, which ended at the job's 1000 iterations).  It now starts from the shipped take-off
+    optimum (nominal.py), directly or through the problems between."""
     req = parse_request({"jumper": {"mass": 77.3, "height": 1.767}, "hill": "okurayama",
                          "takeoff": {"speed_kmh": 93.0}, "wind": {"u": 0.4587, "w": -0.3212}})
     r = optimise(req, print_level=0)
     started = r.solver["started_from"]
     assert r.solver["status"] in OK, r.solver
-    assert started["kind"] == "nominal" and started["continuation"]["reached"]
+    assert started["kind"] == "nominal" and started.get("continuation", {"reached": True})["reached"]
     assert 70 < r.jump_length < 140
+
+
+def _grid():
+    import importlib.util
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_requests.py"
+    spec = importlib.util.spec_from_file_location("bench_requests", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+# Both hills, both starts, 55-80 kg, 86-97 km/h, winds of both signs (chosen before they were run).  Rows 0
+# and 10, light jumpers (55 and 60 kg) at 86-87 km/h, end at the job's 300 s (docs/benchmarks.md, 21 Dec
+# 2026): a known failure of issue 25's item 6, kept visible as xfail.
+GRID_ROWS = (0, 1, 5, 7, 10, 21)
+GRID_FAILING = {0, 10}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("index", [pytest.param(i, marks=pytest.mark.xfail(
+    reason="a light jumper at 86-87 km/h: not converged within the job's 300 s (docs/benchmarks.md)"))
+    if i in GRID_FAILING else i for i in GRID_ROWS])
+def test_a_grid_request_converges(index):
+    """Six rows of the coach grid (benchmarks/bench_requests.py), each as the job solves it: the request's own
+    101 nodes and time limit, the shipped optima as its start."""
+    bench = _grid()
+    row = bench.GRID[index]
+    r = optimise(parse_request(bench.request_of(row)), print_level=0)
+    assert r.solver["status"] in OK, (row, r.solver.get("started_from"))
+    assert 50 < r.jump_length < 160

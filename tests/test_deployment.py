@@ -116,7 +116,7 @@ def test_a_router_and_two_servers_from_the_deployment_files_serve_a_jump_and_a_s
             res = c.request_jump({"jumper": {"mass": 66.0, "height": 1.80}, "hill": "okurayama",
                                   "settings": SMALL}, timeout=600)
             assert res["success"] and res["server_id"] in ("srv0", "srv1")
-            assert 60 < res["jump_length"] < 150
+            assert 60 < res["jump_length"] < 1.25 * 137  # short of the norm's profile end (1.25 HS, hill.py)
             rows = run_sweep({"base": {"jumper": {"mass": 62.0, "height": 1.80}, "hill": "okurayama",
                                        "settings": SMALL},
                               "grid": {"jumper.mass": [62.0, 64.0]}}, tmp_path / "sweep", c, timeout_s=600,

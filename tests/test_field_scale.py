@@ -139,3 +139,14 @@ def test_the_bootstrap_and_the_surrogate_check_their_arguments(jumps):
         S.bootstrap(cases, sur, fit.params, n_boot=1)
     with pytest.raises(ValueError, match="sur|model"):
         S.surrogate(cases, "no_such_model", [1.0], 0.1)
+
+
+@pytest.mark.slow
+def test_the_models_field_scale_is_the_estimators_output(cases):
+    """aero_params.FIELD_SCALE (the request's aerodynamics "field2014") is what the stated estimator gives on the
+    real identification set (one factor, top 3 per round): one fact, checked against its source."""
+    from skijump_pin.physics.aero_params import FIELD_SCALE, FIELD_SCALE_SE
+
+    fit = S.fit(cases, "one_factor")
+    assert fit.params[0] == pytest.approx(FIELD_SCALE, abs=5e-4)
+    assert FIELD_SCALE_SE > fit.se[0]  # the bootstrap's error is the one stated (docs/field_scale.md)

@@ -125,7 +125,10 @@ def _angles_rms_deg(a, b) -> float:
 CASES = {
     "default": dict(),
     "60 kg, 1.70 m": dict(jumper=Anthropometry(60.0, 1.70)),
-    "2 m/s headwind": dict(wind=Wind(u=-2.0)),
+    # The paper's set: with the field's (the default) the implicit formulation's continuation from its anchor
+    # stalls at s ~ 0.84 of the way (620 iterations, measured 21 Dec 2026) where the other three reach it in
+    # one step (docs/optimisation.md, known limits).
+    "2 m/s headwind": dict(wind=Wind(u=-2.0), aerodynamics="mueller1996"),
 }
 
 

@@ -20,7 +20,11 @@ from skijump_pin.request import RequestError, Settings, Wind, parse_request
 from skijump_pin.ocp.solver import SolverSettings
 from skijump_pin.ocp.transcription import Collocation, Discretisation, control_interpolation, state_fractions
 from skijump_pin.outputs.results import Result, summary_table
+from skijump_pin.physics.aero_params import AERODYNAMICS, DEFAULT_AERODYNAMICS
 from skijump_pin.physics.simulate import T0, Simulator
+
+# The simulator of the default request's aerodynamics (its set: the replays fly what the optimiser flew).
+DEFAULT_FLIGHT = flight.FlightOptions(coeffs=AERODYNAMICS[DEFAULT_AERODYNAMICS])
 
 OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 FAST = 21  # nodes for the tests that compare solves (the paper's 101 in the slow test)
@@ -181,7 +185,7 @@ def test_second_half_replays_to_the_optimised_landing(model, calm):
     # the slow test below.
     r = calm
     k = len(r.t) // 2
-    sim = Simulator(model, get_hill("okurayama"))
+    sim = Simulator(model, get_hill("okurayama"), DEFAULT_FLIGHT)
     x = np.hstack([r.q[k], r.v[k], r.muscle_states[k]])
     s = sim.run(x, r.t[k:] - r.t[k] + T0, r.excitations[k:], t_max=r.flight_time - r.t[k] + 1.0,
                 interpolation="linear")
@@ -195,7 +199,11 @@ def default_result():
     # The default case as a first run without the shipped optimum solves it (~40 s): a
     # 26-node start from the simulation, ~70 L-BFGS iterations on 101 nodes, then the
     # take-off intervals whose local error exceeds 1e-4 split and ~50 more.
-    return optimise(default_request(settings=Settings(time_limit_s=600.0)), print_level=0, use_nominal=False)
+    # The paper's aerodynamic set: these tests reproduce the paper's Fig. 4.  (With the field's set, the
+    # request's default, the shape holds too except the V, which opens from 32 to 40 deg over the
+    # flight: docs/field_aero.md.)
+    return optimise(default_request(aerodynamics="mueller1996", settings=Settings(time_limit_s=600.0)),
+                    print_level=0, use_nominal=False)
 
 
 @pytest.mark.slow
@@ -232,7 +240,7 @@ def test_result_reports_its_open_loop_replay(model, calm):
     # where that simulated jumper lands (simulate.replay_check): the same numbers as a
     # replay run here, and a path from the take-off to that landing.
     rp = calm.replay
-    sim = Simulator(model, get_hill("okurayama"))
+    sim = Simulator(model, get_hill("okurayama"), DEFAULT_FLIGHT)
     x0 = np.hstack([calm.q[0], calm.v[0], calm.muscle_states[0]])
     s = sim.run(x0, calm.t, calm.excitations, t_max=calm.flight_time - T0 + 1.0, interpolation="linear")
     assert rp["landed"] == s.landed and rp["jump_length_m"] == pytest.approx(s.jump_length, abs=1e-6)

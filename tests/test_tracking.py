@@ -43,7 +43,10 @@ def solved():
     from skijump_pin.request import Settings
     from skijump_pin.physics.simulate import T0
 
-    job = Job(default_request(settings=Settings(nodes=26, refine_tol=0.0)), None, None, 0, None,
+    # The paper's set, which the numbers below were measured on (with the field's, the default, the tracked
+    # flight from 1 mrad of pitch lands 0.22 m away, its flight 1.2 s longer: docs/field_aero.md).
+    job = Job(default_request(aerodynamics="mueller1996", settings=Settings(nodes=26, refine_tol=0.0)),
+              None, None, 0, None,
                ProblemSettings(), {}, {}, True)
     job.coarse_nodes = COARSE_NODES
     stage = solve_cold(job, job.disc)

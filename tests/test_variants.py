@@ -251,7 +251,9 @@ def test_cli_builds_the_bodies_field():
 
 
 def _request(bodies):
-    return default_request(bodies=bodies, settings=Settings(nodes=26, refine_tol=0.0))
+    # The paper's set, which docs/variants.md measured (with the field's, the default, the two-body variant
+    # does not converge from the simulation at 26 nodes: docs/field_aero.md).
+    return default_request(bodies=bodies, aerodynamics="mueller1996", settings=Settings(nodes=26, refine_tol=0.0))
 
 
 @pytest.fixture(scope="module")

@@ -116,6 +116,9 @@ def distance(a: dict, b: dict) -> float:
             return math.inf
         lo, hi = RANGES[k][:2]
         d2 += ((ia[k] - ib[k]) / (INITIAL_NEAR_FRACTION * (hi - lo))) ** 2
+    # The aerodynamic set's factor (aero_params.AERO_SCALES; absent in optima stored before
+    # it: the calibrated set, 1), relative like a profile parameter.
+    d2 += ((float(a.get("aero_scale", 1.0)) - float(b.get("aero_scale", 1.0))) / PROFILE_NEAR) ** 2
     pa, pb = a.get("profile") or {}, b.get("profile") or {}
     if pa or pb:
         for k in set(pa) | set(pb):

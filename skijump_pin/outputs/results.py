@@ -368,6 +368,8 @@ def summary_table(result: Result) -> str:
     rows += [(f"vs {k}", f"{v:+.2f} m") for k, v in r.where.items()]
     if (r.settings or {}).get("bodies") is not None:  # the variant (bodies.py; 0: a point mass)
         rows.append(("bodies", f"{r.settings['bodies']}" + (" (point mass)" if r.settings["bodies"] == 0 else "")))
+    if (r.settings or {}).get("aerodynamics") is not None:  # the aerodynamic set (aero_params.AERODYNAMICS)
+        rows.append(("aerodynamics", r.settings["aerodynamics"]))
     if (r.settings or {}).get("capacity"):  # the NDI torques bounded by the muscles' (docs/capacity.md)
         rows.append(("joint torques", "within the muscles' capacity"))
     rows += _sensitivity_rows(r.sensitivities)

@@ -8,7 +8,7 @@ posture, while the forces read the environment: one module below all three.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass
 
 import numpy as np
 
@@ -52,6 +52,38 @@ class AeroCoefficients:
 # Output of aerodynamics.calibrate() for the default jumper (regenerate with
 # `python -m skijump_pin.physics.aerodynamics`); tests/test_aerodynamics.py checks they agree.
 COEFFS = AeroCoefficients(kp_ski=0.4573, kv_ski=0.0, cf_ski=0.0602, kp_body=1.4747, kv_body=1.6821, cf_body=0.1)
+
+
+# The aerodynamic sets a request chooses (request field `aerodynamics`).
+#
+# "mueller1996": the plate model fitted to Mueller et al. 1996's whole-jumper curves in
+# their posture with the 60/40 body/ski split (COEFFS above; docs/physics.md).  It flies
+# like the FIS norm's 2006 best jumpers: from a 91 km/h take-off the four-body optimum
+# lands within 0.2 m of the norm's point from the same state (docs/attribution.md, 2).
+#
+# "field2014": the same forces times the modern jumper's aerodynamic scale, identified
+# from the 2013/14 World Cup's top-3 jumps of every round on 18 large hills (Okurayama
+# held out) with the norm's point mass: one factor on lift and drag, s = 1.326, bootstrap
+# standard error 0.015 over competitions (0.018 over hills); lift and drag apart are not
+# identified (correlation +0.9996).  Estimator, data, uncertainty and held-out check:
+# docs/field_scale.md (studies/field_scale.py, `fit(cases_of(...), "one_factor")`);
+# its transfer to the per-body model: docs/field_aero.md.  The plate model is linear in
+# the six multipliers, so the factor on all six is the factor on every body's force.
+FIELD_SCALE = 1.326
+FIELD_SCALE_SE = 0.015
+# A request's default: today's jumpers (docs/field_aero.md: at 91 km/h the calibrated set
+# lands 22 m short of the field's mean, the field set 5 m beyond it).  The library's
+# functions keep COEFFS, the calibration itself, unless given a set.
+DEFAULT_AERODYNAMICS = "field2014"
+
+
+def scaled(c: AeroCoefficients, s: float) -> AeroCoefficients:
+    """Every multiplier times s: every force (lift, drag, their centres unchanged) times s."""
+    return AeroCoefficients(*(float(v) * s for v in astuple(c)))
+
+
+AERO_SCALES = {"mueller1996": 1.0, "field2014": FIELD_SCALE}  # each set's factor on COEFFS
+AERODYNAMICS = {name: scaled(COEFFS, s) for name, s in AERO_SCALES.items()}
 
 
 def body_geometry(model) -> dict:

@@ -32,6 +32,8 @@ class FlightOptions:
     k_p: float = ndi.K_P
     k_d: float = ndi.K_D
     rho: float = aerodynamics.RHO
+    # The multipliers (a request's set, aero_params.AERODYNAMICS); None: the calibration, COEFFS.
+    coeffs: aerodynamics.AeroCoefficients | None = None
     # The whole environment vector (environment.py) instead of rho and the calibrated
     # multipliers: an athlete profile's aerodynamics and body parameters (the wind stays
     # the input); None: this jumper's, at rho.
@@ -56,7 +58,7 @@ def dynamics(model, opts: FlightOptions = FlightOptions(), joints=None, decouple
     if opts.aero and opts.env is not None:
         Q, F, alpha, L, D = aerodynamics.aero_env_function(model)(q, v, env)
     elif opts.aero:
-        Q, F, alpha, L, D = aerodynamics.aero_function(model, rho=opts.rho)(q, v, wind)
+        Q, F, alpha, L, D = aerodynamics.aero_function(model, opts.coeffs, rho=opts.rho)(q, v, wind)
     else:
         Q, F, alpha, L, D = ca.SX.zeros(NQ), ca.SX.zeros(3, 5), ca.SX.zeros(5), 0, 0
     b = h - Q

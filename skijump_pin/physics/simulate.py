@@ -192,11 +192,13 @@ def takeoff_to_t0(sim: "Simulator", takeoff, wind=(0.0, 0.0)) -> tuple:
     return s.x[-1], u, x_edge
 
 
-def simulate_fixed_posture(model, hill, wind=(0.0, 0.0), overrides=None, locked=(), **kw) -> Simulation:
+def simulate_fixed_posture(model, hill, wind=(0.0, 0.0), overrides=None, locked=(), coeffs=None,
+                           **kw) -> Simulation:
     """The jump with the initial posture held by the muscles (constant excitations); the
-    joints `locked` (bodies.py) held rigidly instead, their muscles at rest."""
+    joints `locked` (bodies.py) held rigidly instead, their muscles at rest; coeffs: the
+    aerodynamic set (None: the calibration)."""
     x0, u0 = locked_start(*default_initial_x(overrides), locked)
-    sim = Simulator(model, hill, flight.FlightOptions(locked=tuple(locked)))
+    sim = Simulator(model, hill, flight.FlightOptions(coeffs=coeffs, locked=tuple(locked)))
     return sim.run(x0, np.array([T0, T0 + 10.0]), u0[None, :], wind, **kw)
 
 

@@ -34,6 +34,7 @@ import casadi as ca
 import numpy as np
 
 from ..physics import aerodynamics, environment
+from ..physics.aero_params import AERODYNAMICS, DEFAULT_AERODYNAMICS
 from ..physics.environment import calibrated_values  # noqa: F401  (identification's name too)
 from ..ocp.formulations import muscle_rows as mr
 from ..ocp.formulations.reduced import PHYS_ROWS
@@ -190,7 +191,10 @@ class FitProblem:
         F = ca.Function("colloc", [c.nlp["x"], c.nlp["p"]], [c.nlp["f"], c.nlp["g"]])
         th = ca.MX.sym("theta", nth)
         lbw, ubw, w_parts, w0_parts = [], [], [th], []
-        self.cal = calibrated_values(names)
+        # The values before the fit: the base set's multipliers (the request's default set: a
+        # profile's named multipliers replace that set's in a request, builder.Job), scales 1.
+        self.cal = np.array([float(np.asarray(base_env)[environment.index(model, n)]) if n in COEFFICIENTS else 1.0
+                             for n in names])
         lbw.append(np.array([(PROFILE_COEFF_RANGE if n in COEFFICIENTS else PROFILE_SCALE_RANGE)[0] for n in names]))
         ubw.append(np.array([(PROFILE_COEFF_RANGE if n in COEFFICIENTS else PROFILE_SCALE_RANGE)[1] for n in names]))
         g, lbg, ubg, f_total, ys, p_data = [], [], [], 0, [], []
@@ -430,7 +434,7 @@ def unmeasured_joints(flights) -> list:
 
 def identify(flights, jumper=None, hill: str = "okurayama", names=DEFAULT_FIT, rho=None, nodes=DEFAULT_NODES,
              substeps=DEFAULT_SUBSTEPS, initial=None, progress=None, print_level=0,
-             should_stop=None) -> Identification:
+             should_stop=None, aero_set: str = DEFAULT_AERODYNAMICS) -> Identification:
     """Fit `names` (FIT_NAMES) to measured flights of one jumper (anthropometry.Anthropometry,
     default the paper's) on one hill; rho the air density (default aerodynamics.RHO);
     initial: Eq. (7) overrides for the start of flights without samples."""
@@ -445,11 +449,12 @@ def identify(flights, jumper=None, hill: str = "okurayama", names=DEFAULT_FIT, r
     problem = flight_problem(model.structure_key, hill, ProblemSettings())
     rho = aerodynamics.RHO if rho is None else float(rho)
     x0_default, _ = default_initial_x(dict(initial or {}))
-    key = (model.structure_key, tuple(model.theta), hill, tuple(names), rho, nodes, substeps,
+    key = (model.structure_key, tuple(model.theta), hill, tuple(names), rho, aero_set, nodes, substeps,
            tuple(np.round(x0_default, 12)), layout_key(flights))
     fit = _FITS.get(key)
     if fit is None:
-        fit = FitProblem(problem, flights, x0_default, environment.vector(model, (0.0, 0.0), rho), names, rho,
+        fit = FitProblem(problem, flights, x0_default,
+                         environment.vector(model, (0.0, 0.0), rho, AERODYNAMICS[aero_set]), names, rho,
                          nodes, substeps)
         if len(_FITS) >= _FITS_MAX:
             _FITS.pop(next(iter(_FITS)))

@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from ..physics import aerodynamics, muscles
+from ..physics.aero_params import AERO_SCALES
 from . import point_mass
 from ..jumper.anthropometry import total_mass
 from ..physics.hill import get_hill
@@ -62,7 +63,8 @@ def optimise_point_mass(request, print_level: int = 0) -> Result:
     model, hill = jumper_model(request.jumper), get_hill(request.hill)
     rho = resolve_air(request)["rho"]
     wind = (request.wind.u, request.wind.w)
-    pm = point_mass.PointMass(mass=total_mass(request.jumper), rho=rho, wind=wind)
+    s = AERO_SCALES[request.aerodynamics]  # the set's factor on the calibrated forces (aero_params)
+    pm = point_mass.PointMass(mass=total_mass(request.jumper), rho=rho, wind=wind, lift_scale=s, drag_scale=s)
     overrides = dict(request.settings.initial)
     x0 = point_mass.initial_point(model, "com", overrides)
     t_start = time.perf_counter()
@@ -80,8 +82,8 @@ def optimise_point_mass(request, print_level: int = 0) -> Result:
         frames.append(model.frames_numeric(Q[k], V[k])[0])
         wx, wz = vx - wind[0], vz - wind[1]
         q_air = 0.5 * rho * (wx * wx + wz * wz)
-        lift[k] = q_air * float(point_mass.lift_area(flight.alpha_deg[k]))
-        drag[k] = q_air * float(point_mass.drag_area(flight.alpha_deg[k]))
+        lift[k] = s * q_air * float(point_mass.lift_area(flight.alpha_deg[k]))
+        drag[k] = s * q_air * float(point_mass.drag_area(flight.alpha_deg[k]))
         e = np.array([wx, wz]) / math.hypot(wx, wz)
         F[k, TORSO, [0, 2]] = lift[k] * np.array([-e[1], e[0]]) - drag[k] * e
     m_rest = np.concatenate([muscles.equilibrium_state(jp, a, hold=False)[0]
@@ -104,6 +106,7 @@ def optimise_point_mass(request, print_level: int = 0) -> Result:
                 "system_mass": pm.mass},
         wind={"u": float(wind[0]), "w": float(wind[1])},
         settings={"nodes": request.settings.nodes, "formulation": "point_mass", "bodies": request.bodies,
+                  "aerodynamics": request.aerodynamics,
                   "initial": overrides, "landing": {"com_gap_m": pm.landing_gap, "measure_dx_m": pm.measure_dx},
                   "alpha_deg": [float(a) for a in flight.alpha_deg]},
         solver=stats, where=landing_vs_hill(flight.jump_length, hill),

@@ -221,12 +221,12 @@ def _with_profile_value(request, name: str, delta: float):
     """The request with the multiplier `name` moved by delta in its athlete profile (one
     made for the request's jumper if it has none): the job puts a profile's multipliers
     into env and into its take-off integration (builder.Job)."""
-    from ..physics.aerodynamics import COEFFS
+    from ..physics.aero_params import AERODYNAMICS
     from ..request import Profile
 
     prof = request.profile
     values = prof.values() if prof is not None else {}
-    values[name] = values.get(name, getattr(COEFFS, name)) + delta
+    values[name] = values.get(name, getattr(AERODYNAMICS[request.aerodynamics], name)) + delta
     jumper = tuple((k, float(getattr(request.jumper, k))) for k in ("mass", "height", "ski_length", "equipment_mass"))
     new = Profile(name=prof.name if prof is not None else "sensitivity", jumper=prof.jumper if prof is not None
                   else jumper, parameters=tuple(sorted(values.items())), std=prof.std if prof is not None else ())
