@@ -41,18 +41,22 @@ CACHE = Path("/tmp/skijump_field_aero")
 SPEEDS_KMH = (89.0, 91.0, 93.0)
 PUSH = 2.5  # the request's default take-off (request.Takeoff)
 SETS = tuple(AERO_SCALES)
-SLOPE_AT_K_DEG = 35.2  # the K123 profile's slope at K (hill.py; docs/validation.md's wind rows)
 SENS = ("body_mass", "equipment_mass", "takeoff_speed", "wind_u", "wind_w", "rho")
 # The field on the same hill (docs/fis_norm.md, docs/field_scale.md): 27 Jan 2019, K123, about 89-91 km/h.
 FIELD_MEAN_2019 = 120.3
 FIELD_WINNERS_2019 = (128.5, 139.5)
 
 
+def slope_at_k(hill: str) -> float:
+    """The profile's slope at K [rad] (hill.py), the direction of the wind "along the slope"."""
+    return math.radians(get_hill(hill).data.resolved().beta_K_deg)
+
+
 def request_of(aero: str, speed_kmh: float, hill: str = "okurayama", head_wind_slope: float = 0.0,
                head_wind_horizontal: float = 0.0):
     """The default athlete's take-off request; head_wind_slope blows up the slope at K
     (u and w from it), head_wind_horizontal along -x (the FIS value used as horizontal)."""
-    b = math.radians(SLOPE_AT_K_DEG)
+    b = slope_at_k(hill)
     u = -head_wind_slope * math.cos(b) - head_wind_horizontal
     w = head_wind_slope * math.sin(b)
     return builder.default_request(hill=hill, wind=Wind(u, w), aerodynamics=aero,
@@ -128,7 +132,7 @@ def print_calm(runs: dict) -> None:
 def print_sensitivities(runs: dict) -> dict:
     print("## Sensitivities at 91 km/h (barrier-KKT derivatives of the re-optimised length)\n")
     rows, out = [], {}
-    b = math.radians(SLOPE_AT_K_DEG)
+    b = slope_at_k("okurayama")
     for aero in SETS:
         r, _ = runs[(aero, 91.0)]
         s = result_sensitivities(request_of(aero, 91.0), r, names=SENS)

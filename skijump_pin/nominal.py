@@ -14,8 +14,8 @@ iterations), so a change of the model or the transcription that makes them stale
 until they are regenerated.  They are built aside, so a failure leaves the shipped files.
 --store: folders of earlier results (e.g. `skijump optimise --out` folders) that may start
 the cases too, as a server's store would; each case is still solved to its own optimum.
-Each case has the longest budget a request may ask for (RELAXED): the path from the
-paper's state to a take-off is long (docs/field_aero.md).
+Each case has the longest budget a request may ask for (request.TIME_LIMIT_RANGE,
+MAX_ITER_RANGE): the path from the paper's state to a take-off is long (docs/field_aero.md).
 """
 from __future__ import annotations
 

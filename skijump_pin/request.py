@@ -437,9 +437,7 @@ def _parse_settings(v) -> Settings:
     if "nodes" in v:
         kw["nodes"] = check_number(v["nodes"], "settings.nodes", *NODES_RANGE, integer=True)
     if "scheme" in v:
-        if v["scheme"] not in SCHEMES:
-            raise RequestError("settings.scheme", f"must be one of {', '.join(SCHEMES)}, got {v['scheme']!r:.80}")
-        kw["scheme"] = v["scheme"]
+        kw["scheme"] = check_choice(v["scheme"], "settings.scheme", SCHEMES)
     if "substeps" in v:
         kw["substeps"] = check_number(v["substeps"], "settings.substeps", *SUBSTEPS_RANGE, integer=True)
     if "weights" in v:

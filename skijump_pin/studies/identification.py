@@ -69,7 +69,7 @@ class Identification:
     values: np.ndarray
     std: np.ndarray
     covariance: np.ndarray
-    calibrated: np.ndarray  # the values before the fit (aerodynamics.COEFFS, scales 1)
+    calibrated: np.ndarray  # the values before the fit (the base set's multipliers, scales 1)
     residuals: list  # per flight: dict of normalised residual arrays
     warnings: list
     stats: dict

@@ -82,8 +82,8 @@ def optimise_point_mass(request, print_level: int = 0) -> Result:
         frames.append(model.frames_numeric(Q[k], V[k])[0])
         wx, wz = vx - wind[0], vz - wind[1]
         q_air = 0.5 * rho * (wx * wx + wz * wz)
-        lift[k] = s * q_air * float(point_mass.lift_area(flight.alpha_deg[k]))
-        drag[k] = s * q_air * float(point_mass.drag_area(flight.alpha_deg[k]))
+        lift[k] = pm.lift_scale * q_air * float(point_mass.lift_area(flight.alpha_deg[k]))
+        drag[k] = pm.drag_scale * q_air * float(point_mass.drag_area(flight.alpha_deg[k]))
         e = np.array([wx, wz]) / math.hypot(wx, wz)
         F[k, TORSO, [0, 2]] = lift[k] * np.array([-e[1], e[0]]) - drag[k] * e
     m_rest = np.concatenate([muscles.equilibrium_state(jp, a, hold=False)[0]
