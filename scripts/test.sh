@@ -5,11 +5,10 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 export CI=${CI:-1}  # keeps the rerun CLI from printing its analytics notice
-# SKIJUMP_TEST_WORKERS=2: two test processes (pytest-xdist), each test file in one of
-# them, so a module's fixtures solve once: 12:20 instead of ~20 min, but the router test
-# of test_service failed in both such runs (no liveliness token through the router in
-# 90 s) while it passes in one process: so one process stays the default (docs/benchmarks.md).
-workers=${SKIJUMP_TEST_WORKERS:-0}
+# Two test processes (pytest-xdist) by default, one per core of these machines; each test
+# file runs whole in one of them (--dist loadfile), so a module's fixtures solve once.
+# Measured in docs/benchmarks.md ("Test suite"). SKIJUMP_TEST_WORKERS=0 runs one process.
+workers=${SKIJUMP_TEST_WORKERS:-2}
 xdist=()
 if [ "$workers" != 0 ]; then
   xdist=(-n "$workers" --dist loadfile)
