@@ -257,8 +257,11 @@ def field_table(calm: dict, sens: dict, wind: dict, rounds: list, held: dict, gr
                      "6.6 m the paper's set", "4.5..8.5 m", "pass" if good else "fail"))
     rows.append(("landing angle to the slope at 91 km/h", f"{L[91.0].landing_angle_deg:.1f} deg",
                  "5.2 deg the paper's set; no measured touchdown angle in the repo's sources", "reported", "-"))
-    rows.append(("the law's joint torques within the muscles' capacity", "not by default (`--capacity` bounds "
-                 "them: docs/capacity.md)", "the issue's goal", "bounded or paid", "fail"))
+    # Measured by benchmarks/bench_capacity.py (docs/capacity.md, "On the field's set"), not here.
+    rows.append(("the law's joint torques within the muscles' capacity", "not by default: the 91 km/h optimum "
+                 "asks 15 N m more of the shoulder and 5 N m more of the V in the take-off's first 23 ms; "
+                 "`--capacity` bounds them for 0.67 m (docs/capacity.md)", "the issue's goal", "bounded or paid",
+                 "fail"))
     if held:
         res = [held[k][0].jump_length - rd["distance"] for k, rd in enumerate(rounds)]
         mean_res = [held[k][0].jump_length - rd["field_mean"] for k, rd in enumerate(rounds)]

@@ -41,6 +41,12 @@ CASES = (
     # 3000 iterations from these: docs/benchmarks.md.)
     ("k120", {"hill": "okurayama_k120"}),
     ("k120_takeoff91", {"hill": "okurayama_k120", "takeoff": Takeoff(speed_kmh=91.0)}),
+    # A slow in-run on both hills (the low end of the benchmark grid's 86-97 km/h; the field's
+    # 2014 K120 rounds ran at 87.8-91.2 km/h, docs/field_data.md): the grid's requests at
+    # 86-87.5 km/h did not converge from the 91 km/h take-offs within the job's 300 s
+    # (docs/benchmarks.md, issue 25 item 6).
+    ("takeoff87", {"takeoff": Takeoff(speed_kmh=87.0)}),
+    ("k120_takeoff87", {"hill": "okurayama_k120", "takeoff": Takeoff(speed_kmh=87.0)}),
 )
 
 

@@ -97,16 +97,17 @@ def _grid():
     return mod
 
 
-# Both hills, both starts, 55-80 kg, 86-97 km/h, winds of both signs (chosen before they were run).  Rows 0
-# and 10, light jumpers (55 and 60 kg) at 86-87 km/h, end at the job's 300 s (docs/benchmarks.md, 21 Dec
-# 2026): a known failure of issue 25's item 6, kept visible as xfail.
+# Both hills, both starts, 55-80 kg, 86-97 km/h, winds of both signs (chosen before they were run).  Row 0,
+# the lightest jumper (55.4 kg at 86.2 km/h), ends at the job's 300 s (docs/benchmarks.md, 21 Dec 2026): a
+# known failure of issue 25's item 6, kept visible as xfail.  Row 10 (60.1 kg at 86.9 km/h) failed the same
+# way until the 87 km/h take-offs were shipped as starts (nominal.py); it converges from them.
 GRID_ROWS = (0, 1, 5, 7, 10, 21)
-GRID_FAILING = {0, 10}
+GRID_FAILING = {0}
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("index", [pytest.param(i, marks=pytest.mark.xfail(
-    reason="a light jumper at 86-87 km/h: not converged within the job's 300 s (docs/benchmarks.md)"))
+    reason="the lightest jumper (55.4 kg) at 86 km/h: not converged within the job's 300 s (docs/benchmarks.md)"))
     if i in GRID_FAILING else i for i in GRID_ROWS])
 def test_a_grid_request_converges(index):
     """Six rows of the coach grid (benchmarks/bench_requests.py), each as the job solves it: the request's own
