@@ -81,7 +81,7 @@ def _recording_solve(self, w0, p, start="cold", **kw):
     wall = time.perf_counter() - t
     st = self.nlpsol(start).stats()  # the cached nlpsol's statistics of the call just made
     RECORDS.append({"wall": wall, "iterations": sol.stats["iterations"], "stats": st,
-                    "start": start, "callback": CALLBACK[0]})
+                    "start": start, "callback": CALLBACK[0], "timing": last_timing()})
     return sol
 
 
@@ -101,7 +101,7 @@ def anatomy(rec: dict) -> dict:
     are IPOPT's total split into its function evaluations, the KKT solves and the rest."""
     n = max(rec["iterations"], 1)
     st = rec["stats"]
-    ms = {k: 1e3 * v / n for k, v in last_timing().items()}
+    ms = {k: 1e3 * v / n for k, v in rec["timing"].items()}
     return {"iterations": rec["iterations"], "wall_s": rec["wall"], "per_iter_ms": 1e3 * rec["wall"] / n,
             "evaluations": ms["evaluations"],
             "casadi_evaluations": sum(1e3 * st.get(f"t_wall_{k}", 0.0) / n for k in EVALS),
