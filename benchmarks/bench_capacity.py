@@ -25,10 +25,9 @@ import time
 
 import numpy as np
 
-from skijump_pin.builder import flight_problem, jumper_model, resolve_air
+from skijump_pin.builder import flight_problem, jumper_model, request_env, resolve_air
 from skijump_pin.jobs import default_request, optimise
 from skijump_pin.ocp.problem import ProblemSettings
-from skijump_pin.physics.aero_params import AERODYNAMICS
 from skijump_pin.physics.muscles import DEFAULT_JOINTS
 from skijump_pin.request import Settings, Takeoff
 
@@ -42,10 +41,8 @@ def torque_report(request, result, settings: ProblemSettings) -> dict:
     problem = flight_problem(jumper_model(request.jumper).structure_key, request.hill, settings)
     X = np.hstack([result.q, result.v, result.muscle_states])
     Xf, _ = problem.form.from_physical(X)
-    # The job's own environment: the request's aerodynamic set and air, as the NLP had them
-    # (problem.env's default multipliers are the paper's set).
-    env = problem.env((result.wind["u"], result.wind["w"]), rho=resolve_air(request)["rho"],
-                      coeffs=AERODYNAMICS[request.aerodynamics])
+    # The job's own environment (its aerodynamic set, air and profile), as the NLP had it.
+    env = request_env(jumper_model(request.jumper), request, resolve_air(request)["rho"])
     m = problem.torque_margins(Xf, env)
     out = {}
     for j, jp in enumerate(DEFAULT_JOINTS):

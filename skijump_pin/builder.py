@@ -86,6 +86,15 @@ class Stage:
         return self.colloc.state_times(self.traj["T"])
 
 
+def request_env(model, request: JumpRequest, rho: float) -> np.ndarray:
+    """The environment vector (environment.py) of a request's NLP: its wind, the air
+    density rho (resolve_air), its aerodynamic set and the athlete's identified profile."""
+    env = environment.vector(model, (request.wind.u, request.wind.w), rho, AERODYNAMICS[request.aerodynamics])
+    if request.profile is not None:  # the athlete's identified parameters (identification.py)
+        env = environment.with_parameters(model, env, request.profile.values())
+    return env
+
+
 def resolve_air(request: JumpRequest) -> dict:
     """The request's air (air.conditions): given, or from the temperature and pressure
     (defaults: 0 deg C, the standard atmosphere at the hill's altitude)."""
@@ -152,11 +161,8 @@ class Job:
         self.problem = flight_problem(self.model.structure_key, request.hill, problem)
         self.wind = (request.wind.u, request.wind.w)
         self.air = resolve_air(request)
-        self.env = environment.vector(self.model, self.wind, self.air["rho"], AERODYNAMICS[request.aerodynamics])
-        self.profile = None
-        if request.profile is not None:  # the athlete's identified parameters (identification.py)
-            self.env = environment.with_parameters(self.model, self.env, request.profile.values())
-            self.profile = request.profile.to_dict()
+        self.env = request_env(self.model, request, self.air["rho"])
+        self.profile = None if request.profile is None else request.profile.to_dict()
         self.sim = simulator(request.jumper, request.hill, self.air["rho"],
                               None if request.profile is None else tuple(self.env), self.locked,
                               AERODYNAMICS[request.aerodynamics])
