@@ -27,10 +27,11 @@ sys.path.insert(0, str(ROOT))
 
 from skijump_pin import builder, jobs  # noqa: E402
 from skijump_pin.outputs.results import Result  # noqa: E402
-from skijump_pin.physics.aero_params import AERO_SCALES, FIELD_SCALE, FIELD_SCALE_SE  # noqa: E402
+from skijump_pin.physics.aero_params import AERO_SCALES, DEFAULT_AERODYNAMICS  # noqa: E402
 from skijump_pin.physics.hill import get_hill  # noqa: E402
 from skijump_pin.request import Takeoff, Wind  # noqa: E402
 from skijump_pin.studies import field_data as fd  # noqa: E402
+from skijump_pin.studies import field_wind as fw  # noqa: E402
 from skijump_pin.studies.sensitivity import result_sensitivities  # noqa: E402
 
 FIG = ROOT / "docs" / "figures" / "field_aero"
@@ -41,6 +42,7 @@ CACHE = Path("/tmp/skijump_field_aero")
 SPEEDS_KMH = (89.0, 91.0, 93.0)
 PUSH = 2.5  # the request's default take-off (request.Takeoff)
 SETS = tuple(AERO_SCALES)
+DEFAULT = DEFAULT_AERODYNAMICS  # the set the table measures
 SENS = ("body_mass", "equipment_mass", "takeoff_speed", "wind_u", "wind_w", "rho")
 # The field on the same hill (docs/fis_norm.md, docs/field_scale.md): 27 Jan 2019, K123, about 89-91 km/h.
 FIELD_MEAN_2019 = 120.3
@@ -161,7 +163,7 @@ def print_sensitivities(runs: dict) -> dict:
 
 def wind_runs() -> dict:
     return {(aero, hw): cached_optimum(f"{aero}_91_slopewind{hw:+g}", request_of(aero, 91.0, head_wind_slope=hw))
-            for aero in ("field2014",) for hw in (-1.0, 1.0)}
+            for aero in (DEFAULT,) for hw in (-1.0, 1.0)}
 
 
 def print_wind(calm: dict, wind: dict) -> None:
@@ -194,7 +196,7 @@ def holdout_rounds() -> list:
 def holdout_runs(rounds: list) -> dict:
     out = {}
     for k, rd in enumerate(rounds):
-        req = request_of("field2014", round(rd["speed"], 1), hill="okurayama_k120",
+        req = request_of(DEFAULT, round(rd["speed"], 1), hill="okurayama_k120",
                          head_wind_horizontal=round(rd["wind"], 2))
         out[k] = cached_optimum(f"holdout_{rd['date']}_{rd['round']}", req)
     return out
@@ -209,19 +211,26 @@ def print_holdout(rounds: list, runs: dict) -> None:
                      f"{rd['field_mean']:.1f}", f"{r.jump_length:.1f}", f"{r.jump_length - rd['distance']:+.1f}",
                      r.solver.get("status"), iterations(r)))
     print(md_table(("date", "round", "speed km/h", "head wind m/s", "top 3 mean m", "round mean m",
-                    "four-body field2014 m", "model - top 3 m", "status", "iterations"), rows))
+                    f"four-body {DEFAULT} m", "model - top 3 m", "status", "iterations"), rows))
     print()
 
 
-# The field's wind effect: the FIS wind compensation the 2013/14 file's points imply, median
-# metres per m/s over its identification set (docs/field_scale.md).
-FIELD_WIND_M_PER_M_S = {"head": 5.6, "tail": 6.7}
+# The FIS wind compensation the 2013/14 file's points imply, median metres per m/s over its
+# identification set (docs/field_scale.md): a rule of the competitions, not a measurement.
+FIS_WIND_M_PER_M_S = {"head": 5.6, "tail": 6.7}
+
+
+def field_wind_reference() -> fw.HillSpread:
+    """The field's own length per m/s of measured wind: the within-round, within-jumper fits
+    per large hill (Okurayama held out) pooled with their spread (docs/field_wind.md)."""
+    large = [j for j in fw.large_hills(fd.load()) if j.hill != fd.HOLDOUT_HILL]
+    return fw.hill_spread(fw.by_group(large, lambda j: j.hill, jumper_effects=False))
 
 
 def field_table(calm: dict, sens: dict, wind: dict, rounds: list, held: dict, grid: str = "") -> str:
     """The table "the model beside the field" (issue 25, item 7): each goal, the model's
     value (the field set, the request's default), the source's value and range, pass or fail."""
-    L = {v: calm[("field2014", v)][0] for v in SPEEDS_KMH}
+    L = {v: calm[(DEFAULT, v)][0] for v in SPEEDS_KMH}
     ok = {v: L[v].solver.get("success") for v in SPEEDS_KMH}
 
     def length(v):
@@ -239,7 +248,7 @@ def field_table(calm: dict, sens: dict, wind: dict, rounds: list, held: dict, gr
         rows.append((f"length per km/h of in-run speed ({', '.join(f'{v:g}' for v in conv)} km/h)",
                      f"{slope:.2f} m", "6.5 +- 2 m per km/h near K (docs/field_aero.md, the references)", "4.5..8.5",
                      "pass" if 4.5 <= slope <= 8.5 else "fail"))
-    d = sens.get("field2014")
+    d = sens.get(DEFAULT)
     if d:
         rows.append(("d length / d in-run speed at 91 km/h", f"{d['takeoff_speed']:+.2f} m per km/h",
                      "6.5 +- 2 m per km/h", "4.5..8.5", "pass" if 4.5 <= d["takeoff_speed"] <= 8.5 else "fail"))
@@ -251,23 +260,25 @@ def field_table(calm: dict, sens: dict, wind: dict, rounds: list, held: dict, gr
                      "pass" if 0 <= ratio <= 2 and d["equipment_mass"] < 0 else "fail"))
         rows.append(("air density -5 %", f"{-0.05 * 1.247 * d['rho']:+.1f} m", "-6 m in the norm model "
                      "(the team's notes; secondary)", "reported", "-"))
+    spread = field_wind_reference()
+    lo, hi = spread.interval
     for (aero, hw), (r, _) in sorted(wind.items()):
         base = L[91.0].jump_length
         kind = "head" if hw > 0 else "tail"
         ch = r.jump_length - base
-        ref = FIELD_WIND_M_PER_M_S[kind]
-        good = r.solver.get("success") and ok[91.0] and 4.5 <= abs(ch) <= 8.5
+        good = r.solver.get("success") and ok[91.0] and lo <= abs(ch) <= hi
         rows.append((f"1 m/s {kind} wind along the slope at 91 km/h", f"{ch:+.1f} m" if r.solver.get("success")
                      else f"not converged ({r.solver.get('status')})",
-                     f"{ref} m per m/s: the FIS compensation of the 2013/14 rounds (docs/field_scale.md); "
-                     "6.6 m the paper's set", "4.5..8.5 m", "pass" if good else "fail"))
+                     f"the field's {spread.mean:.1f} +- {spread.se:.1f} m per m/s of measured wind, within rounds and "
+                     f"jumpers on {spread.hills} large hills, Okurayama held out (docs/field_wind.md); the FIS "
+                     f"compensation {FIS_WIND_M_PER_M_S[kind]} m", f"{lo:.1f}..{hi:.1f} m (another hill, 95 %)",
+                     "pass" if good else "fail"))
     rows.append(("landing angle to the slope at 91 km/h", f"{L[91.0].landing_angle_deg:.1f} deg",
                  "5.2 deg the paper's set; no measured touchdown angle in the repo's sources", "reported", "-"))
     # Measured by benchmarks/bench_capacity.py (docs/capacity.md, "On the field's set"), not here.
-    rows.append(("the law's joint torques within the muscles' capacity", "not by default: the 91 km/h optimum "
-                 "asks 15 N m more of the shoulder and 5 N m more of the V in the take-off's first 23 ms; "
-                 "`--capacity` bounds them for 0.67 m (docs/capacity.md)", "the issue's goal", "bounded or paid",
-                 "fail"))
+    rows.append(("the law's joint torques within the muscles' capacity", "yes: at the 91 km/h optimum the least "
+                 "margins are 7.8 N m (shoulder), 9.7 N m (V), 24.8 N m (body-ski); `--capacity` leaves it as it is "
+                 "(128.36 m both; docs/capacity.md, 0.5.0)", "the issue's goal", "bounded or paid", "pass"))
     if held:
         res = [held[k][0].jump_length - rd["distance"] for k, rd in enumerate(rounds)]
         mean_res = [held[k][0].jump_length - rd["field_mean"] for k, rd in enumerate(rounds)]
@@ -276,7 +287,7 @@ def field_table(calm: dict, sens: dict, wind: dict, rounds: list, held: dict, gr
                      "means", "the rounds' measured lengths (docs/field_data.md)", "reported", "-"))
     if grid:
         rows.append(("every request of the benchmark grid converges", grid, "the issue's goal", "100 %", "see row"))
-    return md_table(("goal", "the model (field2014, the default)", "source", "range", "verdict"), rows)
+    return md_table(("goal", f"the model ({DEFAULT}, the default)", "source", "range", "verdict"), rows)
 
 
 def figure(calm: dict, path: Path) -> None:
@@ -286,7 +297,7 @@ def figure(calm: dict, path: Path) -> None:
 
     path.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    for aero, style in zip(SETS, ("o--", "s-")):
+    for aero, style in zip(SETS, ("o--", "s:", "D-")):
         ax.plot(SPEEDS_KMH, [calm[(aero, v)][0].jump_length for v in SPEEDS_KMH], style,
                 label=f"four-body optimum, {aero}")
     ax.axhspan(*FIELD_WINNERS_2019, color="tab:green", alpha=0.15, label="2019 winners (K123)")
@@ -295,7 +306,7 @@ def figure(calm: dict, path: Path) -> None:
     ax.axhline(k, color="grey", lw=0.8, ls=":", label=f"K {k:g} m")
     ax.set_xlabel("in-run speed at the table edge [km/h]")
     ax.set_ylabel("jump length [m]")
-    ax.set_title(f"Okurayama K123, calm, 70 kg + 7.4 kg, field scale {FIELD_SCALE} +- {FIELD_SCALE_SE}")
+    ax.set_title("Okurayama K123, calm, 70 kg + 7.4 kg, from the table edge")
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path / "lengths.png", dpi=120)
@@ -325,7 +336,7 @@ def main(argv=None) -> None:
         table = field_table(calm, sens, wind, rounds, held, a.grid)
         print("## The model beside the field\n")
         print(table)
-        write_field_block("## The model beside the field (the request's default set, `field2014`)\n\n"
+        write_field_block(f"## The model beside the field (the request's default set, `{DEFAULT}`)\n\n"
                           "Generated by `scripts/field_aero.py` (docs/field_aero.md has every table behind it).\n\n"
                           + table + "\n\n![lengths](figures/field_aero/lengths.png)\n")
 

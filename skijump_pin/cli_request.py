@@ -127,8 +127,8 @@ def add_takeoff_args(p: argparse.ArgumentParser) -> None:
               f"{r['pitch_rate_deg_s'][1]:g}, default {t.pitch_rate_deg_s:g})")
     _opt(p, "--hold", type=float, default=None, metavar="S",
          help=f"with --speed: how long the posture is held after the edge before the optimisation controls the "
-              f"muscles [s] ({r['hold_s'][0]:g}..{r['hold_s'][1]:g}, default {t.hold_s:g}: the paper's t0; "
-              "0: from the edge)")
+              f"muscles [s] ({r['hold_s'][0]:g}..{r['hold_s'][1]:g}, default {t.hold_s:g}: from the edge; "
+              f"{r['hold_s'][1]:g}: the paper's t0)")
     _opt(p, "--takeoff-posture", default=None, metavar="JSON",
          help="with --speed: the posture at the edge, e.g. '{\"hip_deg\": 20}' (fields "
               + ", ".join(TAKEOFF_POSTURE) + "; defaults "

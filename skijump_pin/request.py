@@ -23,9 +23,11 @@ The request (JSON object; all lengths in m, masses in kg, speeds in m/s)::
       },
       "bodies": 4,                       # optional: 4 (default) .. 1 rigid bodies, 0 a point
                                          # mass (skijump_pin/jumper/bodies.py, docs/variants.md)
-      "aerodynamics": "field2014",       # optional: the aerodynamic set (physics/aero_params.py
-                                         # AERODYNAMICS: "field2014", the default, today's
-                                         # jumpers identified from the 2013/14 World Cup;
+      "aerodynamics": "field2014_jumper", # optional: the aerodynamic set (physics/aero_params.py
+                                         # AERODYNAMICS: "field2014_jumper", the default, today's
+                                         # jumpers identified from the 2013/14 World Cup with
+                                         # the four-body model (docs/field_scale_jumper.md);
+                                         # "field2014", the same with the norm's point mass;
                                          # "mueller1996", the paper's; docs/field_aero.md)
       "request_id": "coach-7.run_3",     # optional, echoed back, never a file name
       "warm_start": "3f2a...e9"          # optional: job id (32 hex digits) of a result stored
@@ -173,9 +175,10 @@ class Takeoff:
     """The take-off in a coach's numbers: the in-run speed at the table edge (as FIS
     publishes it), the velocity the jumper's push adds perpendicular to the table, the
     posture and the pitch rate at the edge.  The flight is integrated from the edge, the
-    posture held, for hold_s: to the paper's t0 = 0.4 s (its data start there, Eq. 7) by
-    default, where the optimisation starts and the muscles are controlled
-    (initial_state.py); hold_s 0 controls them from the edge (docs/takeoff.md)."""
+    posture held for hold_s before the optimisation starts and the muscles are controlled:
+    0 by default, the muscles in control from the edge (the field's jumpers move into their
+    flight position within 0.5 s, docs/takeoff.md); up to the paper's t0 = 0.4 s, where its
+    data start (Eq. 7, initial_state.py), the default until 0.5.0."""
     speed_kmh: float = 91.0  # Okurayama in-run speeds 90-92 km/h (docs/physics.md)
     perpendicular_m_s: float = 2.5  # about 2.5 m/s (docs/physics.md)
     torso_pitch_deg: float = 20.0  # the posture of Eq. (7) (chosen: no take-off posture is published here)
@@ -184,7 +187,7 @@ class Takeoff:
     body_ski_deg: float = 10.0
     v_angle_deg: float = 1.0
     pitch_rate_deg_s: float = -20.0  # Eq. (7)'s (chosen)
-    hold_s: float = _initial_state.T0  # the posture held after the edge, before the optimisation
+    hold_s: float = 0.0  # the posture held after the edge, before the optimisation
 
 
 TAKEOFF_RANGES = {"speed_kmh": (60.0, 110.0, "km/h"), "perpendicular_m_s": (0.0, 5.0, "m/s"),
@@ -274,9 +277,9 @@ class JumpRequest:
         if air:
             d["air"] = air
         if self.takeoff is not None:
+            # hold_s always: its default changed (0.5.0, from the paper's t0 to 0), so a take-off
+            # stored before, which named no hold, must not match a request of today's default
             d["takeoff"] = dataclasses.asdict(self.takeoff)
-            if self.takeoff.hold_s == Takeoff.hold_s:  # only when not the default: earlier requests keep their hash
-                d["takeoff"].pop("hold_s")
         if self.profile is not None:
             d["profile"] = self.profile.to_dict()
         if self.uncertainty is not None:

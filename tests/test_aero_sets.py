@@ -6,7 +6,8 @@ import pytest
 
 from skijump_pin.jumper.model import load_model
 from skijump_pin.physics import aerodynamics, environment
-from skijump_pin.physics.aero_params import AERO_SCALES, AERODYNAMICS, COEFFS, DEFAULT_AERODYNAMICS, FIELD_SCALE
+from skijump_pin.physics.aero_params import (AERO_SCALES, AERODYNAMICS, COEFFS, DEFAULT_AERODYNAMICS, FIELD_JUMPER_SCALE,
+                                             FIELD_SCALE)
 from skijump_pin.request import RequestError, parse_request
 
 BASE = {"jumper": {"mass": 70, "height": 1.84}, "hill": "okurayama"}
@@ -29,8 +30,11 @@ def test_the_field_set_scales_every_body_force(model, alpha):
 
 
 def test_the_calibration_is_the_paper_set_and_the_request_default_the_field():
+    """The default since 0.5.0: the scale identified with the four-body model in the loop
+    (docs/field_scale_jumper.md), below the point mass's (docs/field_scale.md)."""
     assert AERODYNAMICS["mueller1996"] == COEFFS and AERO_SCALES["mueller1996"] == 1.0
-    assert DEFAULT_AERODYNAMICS == "field2014"
+    assert DEFAULT_AERODYNAMICS == "field2014_jumper"
+    assert AERO_SCALES["field2014_jumper"] == FIELD_JUMPER_SCALE and 1.0 < FIELD_JUMPER_SCALE < FIELD_SCALE
     assert parse_request(BASE).aerodynamics == DEFAULT_AERODYNAMICS
 
 
@@ -62,14 +66,15 @@ def test_the_job_flies_the_set(model):
         return Job(parse_request({**BASE, **extra}), None, None, 0, None, ProblemSettings(), {}, {})
 
     i = environment.index(model, "kv_body")
+    scale = AERO_SCALES[DEFAULT_AERODYNAMICS]
     field, paper = job({}), job({"aerodynamics": "mueller1996"})
-    assert field.env[i] == pytest.approx(FIELD_SCALE * paper.env[i])
-    assert field.sim.opts.coeffs == AERODYNAMICS["field2014"]
+    assert field.env[i] == pytest.approx(scale * paper.env[i])
+    assert field.sim.opts.coeffs == AERODYNAMICS[DEFAULT_AERODYNAMICS]
     prof = job({"profile": {"jumper": {"mass": 70, "height": 1.84}, "parameters": {"kv_body": 1.5}}})
     assert prof.env[i] == 1.5
     j = environment.index(model, "kp_body")
-    assert prof.env[j] == pytest.approx(FIELD_SCALE * COEFFS.kp_body)
-    assert field.params["aero_scale"] == FIELD_SCALE and paper.params["aero_scale"] == 1.0
+    assert prof.env[j] == pytest.approx(scale * COEFFS.kp_body)
+    assert field.params["aero_scale"] == scale and paper.params["aero_scale"] == 1.0
 
 
 @pytest.mark.parametrize("value", ["modern", 2014, "", None.__class__.__name__])

@@ -65,7 +65,11 @@ def test_continuation_reaches_the_requests_own_optimum(tmp_path):
     d = 2.5
     stage, report = continuation.continue_from(job, sol, disc, d)
     assert report["reached"] and stage.stats["status"] in OK, report
-    assert len([s for s in report["steps"] if s["status"] in OK]) >= math.ceil(d / continuation.STEP)
+    # The first step is 1/ceil(d / STEP) of the way; an easy step doubles the next
+    # (continuation.EASY_ITER), so at least two converged steps, the first at 1/3.
+    good = [s for s in report["steps"] if s["status"] in OK]
+    assert len(good) >= 2 and report["steps"][0]["s"] == round(1 / math.ceil(d / continuation.STEP), 4)
+    assert [s["s"] for s in good] == sorted(s["s"] for s in good) and good[-1]["s"] == 1.0
     direct = optimise(far, print_level=0, store=[], use_nominal=False, warm_start=base)
     assert direct.solver["status"] in OK
     length = stage.colloc.terms(stage.sol.w, job.p)["length"]

@@ -170,7 +170,11 @@ def test_default_fast_optimum_is_the_full_closed_loops():
     assert full.settings["formulation"] == "closed_loop" and full.settings["mesh"] == fast.settings["mesh"]
     assert abs(full.jump_length - fast.jump_length) < 0.2
     assert _angles_rms_deg(full, fast) < 1.0
-    assert abs(fast.replay["landing_error_m"]) < 1.0 and abs(full.replay["landing_error_m"]) < 1.0
+    # The open-loop replay drifts (the flight is unstable in pitch): with the field's scale
+    # from the four-body model (0.5.0) the default's lands 2.67 m from the optimum (0.48 m
+    # with field2014, 0.22 m with the paper's set); the tracked replay holds it within cm.
+    for r in (fast, full):
+        assert abs(r.replay["landing_error_m"]) < 3.5 and abs(r.replay["tracked"]["landing_error_m"]) < 0.1
 
 
 def test_the_shipped_optimum_is_an_optimum_of_the_current_problem():

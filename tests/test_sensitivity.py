@@ -14,7 +14,10 @@ central differences of -2.22..-2.49 m/kg around the NLP's -2.38; 1 kg gives -2.3
 -2.55 / -2.14).  Its landing-speed derivative is nearly zero (-0.026 m/s per kg) and the
 one-sided differences straddle zero (-0.035 / +0.007): where they differ by more than half
 the central value, the finite difference does not resolve the derivative, and the test
-asks only that the NLP's value lie within their spread.
+asks only that the NLP's value lie within their spread.  wind_w since the default set became
+field2014_jumper (0.5.0): at 0.0625 m/s the landing speed's central difference was 0.148
+against the NLP's 0.156 (5.3 %), at 0.03125 and 0.015625 m/s 0.1547 and 0.1548 (0.7 %; the
+length 18.051 and 18.056 against 18.058 m per m/s), so the step is 0.03125.
 """
 from __future__ import annotations
 
@@ -27,13 +30,14 @@ import pytest
 from skijump_pin import builder, jobs
 from skijump_pin.physics import environment
 from skijump_pin.studies import sensitivity as S
+from skijump_pin.physics.initial_state import T0
 from skijump_pin.request import Air, Settings, Takeoff, Wind
 
 NODES = 26
 # Re-solves for the finite differences: accurate enough that the difference is the
 # derivative, not the solver's tolerance (module docstring).
 TIGHT = {"hessian": "exact", "tol": 1e-8, "acceptable_tol": 1e-7}
-FD_STEPS = {"wind_u": 0.125, "wind_w": 0.0625, "body_mass": 1.0, "rho": 0.005}  # m/s, m/s, kg, kg/m^3
+FD_STEPS = {"wind_u": 0.125, "wind_w": 0.03125, "body_mass": 1.0, "rho": 0.005}  # m/s, m/s, kg, kg/m^3
 REL_TOL = 0.05  # the issue's 5 %
 
 
@@ -96,7 +100,7 @@ def test_directions_enter_where_the_physics_says():
 
 def test_the_pitch_rate_moves_only_the_torso_rate_at_t0_or_through_the_take_off():
     # From Eq. (7) the torso pitch rate at t0 is x0's v[2] (physical state row 9), pi/180
-    # per deg/s; from a take-off the rate at the edge acts through the 0.4 s flown to t0:
+    # per deg/s; from a take-off held to t0 the rate at the edge acts through the 0.4 s flown:
     # more forward rotation at the edge, more at t0, and the torso lower there.
     req = small_request()
     prob = builder.flight_problem(builder.jumper_model(req.jumper).structure_key, req.hill, S.ProblemSettings())
@@ -104,18 +108,24 @@ def test_the_pitch_rate_moves_only_the_torso_rate_at_t0_or_through_the_take_off(
     d = S.parameter_directions(req, names=("takeoff_pitch_rate",))["takeoff_pitch_rate"]
     assert d[x0][9] == pytest.approx(math.pi / 180, rel=1e-6)
     assert np.all(np.delete(d, x0.start + 9) == 0)
-    t = S.parameter_directions(small_request(takeoff=Takeoff()), names=("takeoff_pitch_rate",))["takeoff_pitch_rate"]
+    t = S.parameter_directions(small_request(takeoff=Takeoff(hold_s=T0)),
+                               names=("takeoff_pitch_rate",))["takeoff_pitch_rate"]
     assert t[x0][9] > 0.5 * math.pi / 180 and t[x0][2] > 0  # a higher rate (less forward) raises the torso
+    # From the edge (the default hold) the rate at the edge is x0's rate itself.
+    e = S.parameter_directions(small_request(takeoff=Takeoff()), names=("takeoff_pitch_rate",))["takeoff_pitch_rate"]
+    assert e[x0][9] == pytest.approx(math.pi / 180, rel=1e-6) and np.all(np.delete(e, x0.start + 9) == 0)
     assert S.parameter_values(small_request(takeoff=Takeoff()), S.request_parameters(req))["takeoff_pitch_rate"] \
         == Takeoff().pitch_rate_deg_s
 
 
 def test_takeoff_request_masses_and_air_move_the_state_at_t0():
-    """With the coach's take-off, the 0.4 s flown from the table edge to t0 depend on the
-    mass, the air, the wind and the aerodynamics (a multiplier, set through an athlete
-    profile), so their directions reach x0 (the job integrates it)."""
-    req = small_request(takeoff=Takeoff())
-    d = S.parameter_directions(req, names=("wind_u", "body_mass", "rho", "kp_ski", "takeoff_speed", "takeoff_angle"))
+    """With the coach's take-off and the posture held to t0, the 0.4 s flown from the table
+    edge depend on the mass, the air, the wind and the aerodynamics (a multiplier, set
+    through an athlete profile), so their directions reach x0 (the job integrates it).
+    From the edge (the default hold, 0) only the take-off's own numbers do."""
+    names = ("wind_u", "body_mass", "rho", "kp_ski", "takeoff_speed", "takeoff_angle")
+    req = small_request(takeoff=Takeoff(hold_s=T0))
+    d = S.parameter_directions(req, names=names)
     prob = builder.flight_problem(builder.jumper_model(req.jumper).structure_key, req.hill, S.ProblemSettings())
     x0 = prob.p_slices["x0"]
     for n in d:
@@ -123,6 +133,10 @@ def test_takeoff_request_masses_and_air_move_the_state_at_t0():
     # More in-run speed: the hip is faster at t0; a steeper take-off (more perpendicular
     # speed) raises the hip's vertical velocity at t0.
     assert d["takeoff_speed"][x0][7] > 0 and d["takeoff_angle"][x0][8] > 0
+    edge = S.parameter_directions(small_request(takeoff=Takeoff()), names=names)
+    for n in ("wind_u", "body_mass", "rho", "kp_ski"):
+        assert np.linalg.norm(edge[n][x0]) < 1e-9, n
+    assert edge["takeoff_speed"][x0][7] > 0 and edge["takeoff_angle"][x0][8] > 0
 
 
 def test_band_is_the_root_sum_of_squares_of_the_contributions():

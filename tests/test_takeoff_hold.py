@@ -19,13 +19,16 @@ def _job(takeoff: Takeoff, **kw) -> builder.Job:
     return builder.Job(req, None, None, 0, None, ProblemSettings(), {}, {}, False)
 
 
-def test_the_hold_is_a_checked_field_whose_default_keeps_the_hash():
+def test_the_hold_is_a_checked_field_always_in_the_hash():
+    """The default is 0 since 0.5.0 (the muscles in control from the edge); a take-off stored
+    before named no hold and meant the paper's t0, so today's requests always name theirs."""
     base = {"hill": "okurayama", "jumper": JUMPER, "takeoff": {"speed_kmh": 91}}
-    assert parse_request(base).takeoff.hold_s == T0  # the paper's t0
+    assert parse_request(base).takeoff.hold_s == 0.0
     held = parse_request({**base, "takeoff": {"speed_kmh": 91, "hold_s": T0}})
-    assert held.canonical_json() == parse_request(base).canonical_json()
     edge = parse_request({**base, "takeoff": {"speed_kmh": 91, "hold_s": 0}})
-    assert edge.takeoff.hold_s == 0.0 and edge.canonical_json() != held.canonical_json()
+    assert edge.to_dict()["takeoff"]["hold_s"] == 0.0 and held.to_dict()["takeoff"]["hold_s"] == T0
+    assert edge.canonical_json() == parse_request(base).canonical_json() != held.canonical_json()
+    assert parse_request(held.to_dict()) == held and parse_request(edge.to_dict()) == edge
     for bad in (-0.1, 0.5, "x", True):
         with pytest.raises(RequestError, match="takeoff.hold_s"):
             parse_request({**base, "takeoff": {"speed_kmh": 91, "hold_s": bad}})
@@ -36,7 +39,7 @@ def test_holding_twice_for_half_the_time_is_holding_once():
     as it is, and a hold of 0.2 s flown on for another 0.2 s with the same excitations is
     the 0.4 s hold (the flow of one autonomous system)."""
     job = _job(Takeoff())
-    x04, u, edge = takeoff_to_t0(job.sim, Takeoff(), job.wind)
+    x04, u, edge = takeoff_to_t0(job.sim, Takeoff(hold_s=T0), job.wind)
     x0, u0, edge0 = takeoff_to_t0(job.sim, Takeoff(hold_s=0.0), job.wind)
     assert np.array_equal(x0, edge) and np.array_equal(edge0, edge) and np.array_equal(u0, u)
     x02, _, _ = takeoff_to_t0(job.sim, Takeoff(hold_s=0.2), job.wind)
@@ -50,8 +53,8 @@ def test_holding_twice_for_half_the_time_is_holding_once():
 
 
 def test_the_job_starts_its_clock_where_the_hold_ends():
-    assert _job(Takeoff()).flight_t0 == T0
-    assert _job(Takeoff(hold_s=0.0)).flight_t0 == 0.0
+    assert _job(Takeoff(hold_s=T0)).flight_t0 == T0
+    assert _job(Takeoff()).flight_t0 == 0.0
     assert builder.Job(builder.default_request(), None, None, 0, None, ProblemSettings(), {}, {},
                        False).flight_t0 == T0  # Eq. (7)
 

@@ -71,10 +71,23 @@ COEFFS = AeroCoefficients(kp_ski=0.4573, kv_ski=0.0, cf_ski=0.0602, kp_body=1.47
 # the six multipliers, so the factor on all six is the factor on every body's force.
 FIELD_SCALE = 1.326
 FIELD_SCALE_SE = 0.015
-# A request's default: today's jumpers (docs/field_aero.md: at 91 km/h the calibrated set
-# lands 22 m short of the field's mean, the field set 5 m beyond it).  The library's
-# functions keep COEFFS, the calibration itself, unless given a set.
-DEFAULT_AERODYNAMICS = "field2014"
+#
+# "field2014_jumper": the same factor identified again with the four-body optimum itself in
+# the estimator's loop, its muscles controlled from the table edge (the request's default
+# take-off, hold_s 0): the 2013/14 top-3 cases pooled per hill on the 14 hills whose Eq. (7)
+# anchors converge (Okurayama held out), Gauss-Newton on the barrier-KKT sensitivity of each
+# hill's optimum, run to its fixed point (1.156 -> 1.1165 -> 1.1138 -> 1.1135): s = 1.114,
+# Gauss-Newton standard error 0.026, bootstrap over hills 95 % 1.053-1.157.  Estimator, runs,
+# residuals and held-out check: docs/field_scale_jumper.md (studies/field_scale_jumper.py).
+# field2014's 1.326 is the point mass's scale; the four-body model from the edge flies
+# 29-39 m further at it (docs/takeoff.md), so the two sets are not interchangeable.
+FIELD_JUMPER_SCALE = 1.114
+FIELD_JUMPER_SCALE_SE = 0.026
+# A request's default: today's jumpers, identified with the model that answers the request
+# (docs/field_scale_jumper.md: at 91 km/h from the edge it lands at 128.3 m, the field's
+# mean 120.3 m; until 0.5.0 the default was field2014 with the posture held to t0).  The
+# library's functions keep COEFFS, the calibration itself, unless given a set.
+DEFAULT_AERODYNAMICS = "field2014_jumper"
 
 
 def scaled(c: AeroCoefficients, s: float) -> AeroCoefficients:
@@ -82,7 +95,7 @@ def scaled(c: AeroCoefficients, s: float) -> AeroCoefficients:
     return AeroCoefficients(*(float(v) * s for v in astuple(c)))
 
 
-AERO_SCALES = {"mueller1996": 1.0, "field2014": FIELD_SCALE}  # each set's factor on COEFFS
+AERO_SCALES = {"mueller1996": 1.0, "field2014": FIELD_SCALE, "field2014_jumper": FIELD_JUMPER_SCALE}  # each set's factor on COEFFS
 AERODYNAMICS = {name: scaled(COEFFS, s) for name, s in AERO_SCALES.items()}
 
 
