@@ -101,23 +101,15 @@ def _grid():
     return mod
 
 
-# Both hills, both starts, 55-80 kg, 86-97 km/h, winds of both signs (chosen before they were run).  Row 0,
-# the lightest jumper (55.4 kg at 86.2 km/h), ends at the job's 300 s (docs/benchmarks.md, 21 Dec 2026): a
-# known failure of issue 25's item 6, kept visible as xfail.  Row 10 (60.1 kg at 86.9 km/h) failed the same
-# way until the 87 km/h take-offs were shipped as starts (nominal.py); since then it converged in three
-# whole-suite runs and failed in one (22 Dec 2026: its direct step from the 87 km/h start stopped at the
-# 150-iteration cap, then the job's 300 s ran out).  It sits at the light jumpers' wall (docs/benchmarks.md,
-# the take-off pitch rate), so it stays visible as a non-strict xfail until that is fixed.
+# Both hills, both starts, 55-80 kg, 86-97 km/h, winds of both signs (chosen before they were run).  Rows 0
+# (55.4 kg at 86.2 km/h) and 10 (60.1 kg at 86.9 km/h) failed with the held take-off (the default until 0.5.0)
+# at the light jumpers' wall; from the edge they converge in 296 and 36 iterations, and the whole grid does
+# (docs/benchmarks.md, 22 Dec 2026).
 GRID_ROWS = (0, 1, 5, 7, 10, 21)
-GRID_FAILING = {
-    0: "the lightest jumper (55.4 kg) at 86 km/h: not converged within the job's 300 s (docs/benchmarks.md)",
-    10: "60.1 kg at 86.9 km/h, at the light jumpers' wall: converged in 3 of 4 whole-suite runs (docs/benchmarks.md)",
-}
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("index", [pytest.param(i, marks=pytest.mark.xfail(reason=GRID_FAILING[i], strict=False))
-                                   if i in GRID_FAILING else i for i in GRID_ROWS])
+@pytest.mark.parametrize("index", GRID_ROWS)
 def test_a_grid_request_converges(index):
     """Six rows of the coach grid (benchmarks/bench_requests.py), each as the job solves it: the request's own
     101 nodes and time limit, the shipped optima as its start."""
