@@ -356,7 +356,7 @@ def test_load_two_workers_many_clients(tmp_path):
                 inner = []
 
                 def one(k):
-                    mass = 60.0 + 2.0 * (ci * per_client + k)
+                    mass = 55.0 + 2.0 * (ci * per_client + k)  # 55-77 kg: coaches' light athletes too (issue 25)
                     try:
                         r = c.request_jump(req(mass=mass, request_id=f"c{ci}-r{k}"), timeout=900)
                         # Stored before the reply: the directory and its meta are there now.
