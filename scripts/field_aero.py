@@ -221,13 +221,6 @@ def print_holdout(rounds: list, runs: dict) -> None:
 FIS_WIND_M_PER_M_S = {"head": 5.6, "tail": 6.7}
 
 
-def field_wind_reference() -> fw.HillSpread:
-    """The field's own length per m/s of measured wind: the within-round, within-jumper fits
-    per large hill (Okurayama held out) pooled with their spread (docs/field_wind.md)."""
-    large = [j for j in fw.large_hills(fd.load()) if j.hill != fd.HOLDOUT_HILL]
-    return fw.hill_spread(fw.by_group(large, lambda j: j.hill, jumper_effects=False))
-
-
 GRID_MEDIAN_MAX = 300  # issue 25, item 6: every row converges, the median at most 300 IPOPT iterations
 
 
@@ -281,7 +274,7 @@ def field_table(calm: dict, sens: dict, wind: dict, rounds: list, held: dict, gr
                      "over 2x; the why shown"))
         rows.append(("air density -5 %", f"{-0.05 * 1.247 * d['rho']:+.1f} m", "-6 m in the norm model "
                      "(the team's notes; secondary)", "reported", "-"))
-    spread = field_wind_reference()
+    spread = fw.field_reference(fd.load())  # the field's own wind effect (docs/field_wind.md)
     lo, hi = spread.interval
     for (aero, hw), (r, _) in sorted(wind.items()):
         base = L[91.0].jump_length

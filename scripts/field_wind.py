@@ -15,6 +15,7 @@ sys.path.insert(0, str(ROOT))
 from skijump_pin.studies import field_data as fd  # noqa: E402
 from skijump_pin.studies import field_wind as fw  # noqa: E402
 
+
 def pm(f: fw.WindFit, name: str) -> str:
     return f"{f.coef[name]:+.2f} ± {f.se[name]:.2f}"
 
@@ -36,8 +37,7 @@ def main() -> None:
     for hill, f in fw.by_group(jumps, lambda j: j.hill, jumper_effects=False).items():
         print(f"| {hill} | {pm(f, 'wind')} | {f.jumps} | {f.rounds} |")
     for label, held_out in (("the large hills", ()), ("the large hills but Okurayama", (fd.HOLDOUT_HILL,))):
-        per_hill = fw.by_group([j for j in large if j.hill not in held_out], lambda j: j.hill, jumper_effects=False)
-        h = fw.hill_spread(per_hill)
+        h = fw.field_reference(jumps, held_out)
         print(f"\n- {label} ({h.hills}): random-effects mean {h.mean:.2f} ± {h.se:.2f} m per m/s, between hills "
               f"tau {h.tau:.2f}; 95 % prediction interval for another hill {h.interval[0]:.1f}..{h.interval[1]:.1f}")
 

@@ -39,3 +39,11 @@ def test_per_hill_fits_and_too_few_jumps():
     assert len(fits) >= 15 and all(f.jumps >= 40 for f in fits.values())
     with pytest.raises(ValueError, match="at least 10 jumps"):
         fw.wind_fit(fd.load()[:5])
+
+
+def test_the_reference_leaves_the_held_out_hill_and_the_flying_hill_out():
+    jumps = fd.load()
+    all_large = fw.field_reference(jumps, held_out=())
+    ref = fw.field_reference(jumps)
+    assert ref.hills == all_large.hills - 1 == len({j.hill for j in fw.large_hills(jumps)}) - 1
+    assert ref.interval[0] < ref.mean < ref.interval[1] and ref.tau >= 0

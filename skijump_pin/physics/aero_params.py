@@ -95,7 +95,8 @@ def scaled(c: AeroCoefficients, s: float) -> AeroCoefficients:
     return AeroCoefficients(*(float(v) * s for v in astuple(c)))
 
 
-AERO_SCALES = {"mueller1996": 1.0, "field2014": FIELD_SCALE, "field2014_jumper": FIELD_JUMPER_SCALE}  # each set's factor on COEFFS
+# each set's factor on COEFFS
+AERO_SCALES = {"mueller1996": 1.0, "field2014": FIELD_SCALE, "field2014_jumper": FIELD_JUMPER_SCALE}
 AERODYNAMICS = {name: scaled(COEFFS, s) for name, s in AERO_SCALES.items()}
 
 

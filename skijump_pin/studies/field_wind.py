@@ -21,7 +21,7 @@ from typing import Callable, Dict, Sequence
 
 import numpy as np
 
-from .field_data import hill_K_HS
+from .field_data import HOLDOUT_HILL, hill_K_HS
 
 FLYING_HILL_HS = 185.0  # FIS: ski-flying hills from HS 185 m (the file's one is Kulm, HS 200)
 
@@ -115,3 +115,11 @@ def hill_spread(fits: Dict[object, WindFit], name: str = "wind") -> HillSpread:
     se = float(np.sqrt(1.0 / wr.sum()))
     half = 1.96 * float(np.sqrt(tau2 + se ** 2))
     return HillSpread(mean=mean, se=se, tau=float(np.sqrt(tau2)), interval=(mean - half, mean + half), hills=len(b))
+
+
+def field_reference(jumps: Sequence, held_out: Sequence = (HOLDOUT_HILL,)) -> HillSpread:
+    """The field's length per m/s of measured wind as a reference for the model: the
+    within-round fits per large hill (round effects only: one hill has too few jumps per
+    jumper for his own constant), the held-out hills left out, pooled with their spread."""
+    per_hill = [j for j in large_hills(jumps) if j.hill not in held_out]
+    return hill_spread(by_group(per_hill, lambda j: j.hill, jumper_effects=False))
