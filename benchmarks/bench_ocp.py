@@ -23,6 +23,9 @@ Rows (101 nodes, radau3, the default request unless said):
   compiled           the block derivatives as compiled C (compiled.py; the compile is
                      cached, so repeats after the first measure the cached case)
   reduced, exact Hessian         ... IPOPT with the exact Hessian (nlp_blocks)
+  ..., delta_c when singular     ... IPOPT's constraint regularisation only where it finds
+                     the KKT matrix singular (SolverSettings.perturb_always_cd false, the
+                     default before issue 26)
   nominal            the default job as it runs: from the shipped optimum
   near: ...          a request near the shipped optimum (started from it)
   job cached / job first run     `skijump optimise` end to end (every file written), with
@@ -67,6 +70,9 @@ ROWS = {
     "reduced, compiled": dict(nominal=False, solver={"compiled": True}),
     "reduced, exact, compiled": dict(nominal=False, solver={"hessian": "exact", "compiled": True}),
     "reduced, exact Hessian": dict(nominal=False, solver={"hessian": "exact"}),
+    "reduced, exact Hessian, delta_c when singular": dict(nominal=False, solver={"hessian": "exact",
+                                                                                 "perturb_always_cd": False}),
+    "reduced, delta_c when singular": dict(nominal=False, solver={"perturb_always_cd": False}),
     "nominal": dict(),
     "near: mass 72 kg": dict(request={"jumper": {"mass": 72.0, "height": 1.84}}),
     "near: mass 75 kg": dict(request={"jumper": {"mass": 75.0, "height": 1.84}}),
@@ -74,9 +80,27 @@ ROWS = {
     "near: 2 m/s headwind": dict(request={"wind": {"u": -2.0, "w": 0.0}}),
     "near: torso pitch 22 deg": dict(request={"settings": {"initial": {"torso_pitch_deg": 22.0}}}),
     "near: mass 72 kg, exact": dict(request={"jumper": {"mass": 72.0, "height": 1.84}}, solver={"hessian": "exact"}),
+    "near: mass 72 kg, delta_c when singular": dict(request={"jumper": {"mass": 72.0, "height": 1.84}},
+                                                    solver={"perturb_always_cd": False}),
     "job cached": dict(cli=True),
     "job first run": dict(cli=True, fresh_cache=True),
 }
+
+
+def row_names(only: str) -> list:
+    """The rows of a comma-separated --only (row names hold commas: each name is the
+    longest run of pieces that names a row)."""
+    parts, names, i = only.split(","), [], 0
+    while i < len(parts):
+        for j in range(len(parts), i, -1):
+            name = ",".join(parts[i:j]).strip()
+            if name in ROWS:
+                names.append(name)
+                i = j
+                break
+        else:
+            raise SystemExit(f"--only: no row named {parts[i].strip()!r} (rows: {', '.join(ROWS)})")
+    return names
 
 
 def run_row(spec: dict) -> dict:
@@ -239,7 +263,7 @@ def main():
         argv = [a for a in sys.argv[1:] if not a.startswith("--frozen") and a != args.frozen]
         env = dict(os.environ, PYTHONPATH=frozen_path(src), CI="1")
         return subprocess.run([sys.executable, "-S", str(src / "benchmarks" / "bench_ocp.py"), *argv], env=env).returncode
-    names = args.only.split(",") if args.only else list(ROWS)
+    names = row_names(args.only) if args.only else list(ROWS)
     if args.baseline:
         names = ["baseline"] + names
     raw = {n: [] for n in names}

@@ -2,7 +2,7 @@
 
 Run by hand: .venv/bin/python benchmarks/bench_requests.py [--rows 0,3,7] [--json out.json]
                                                           [--time-limit S] [--landing telemark]
-                                                          [--hold S]
+                                                          [--hold S] [--solver JSON]
 
 A fixed grid of plausible requests (GRID: 32 rows over body mass 55-80 kg, height
 1.65-1.95 m, in-run speed 86-97 km/h, wind -2..+2 m/s along the slope at K, both named
@@ -77,10 +77,11 @@ def request_of(row: dict, time_limit: float | None = None, landing: str | None =
     return req
 
 
-def run_row(row: dict, time_limit: float | None, landing: str | None = None, hold: float | None = None) -> dict:
+def run_row(row: dict, time_limit: float | None, landing: str | None = None, hold: float | None = None,
+            solver: dict | None = None) -> dict:
     request = parse_request(request_of(row, time_limit, landing, hold))
     t0 = time.perf_counter()
-    r = optimise(request, print_level=0)
+    r = optimise(request, print_level=0, solver=solver)
     wall = time.perf_counter() - t0
     s = r.solver
     return {**row, "status": s.get("status"), "converged": s.get("status") in CONVERGED,
@@ -114,11 +115,15 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=None, help="write the rows as JSON here")
     ap.add_argument("--landing", default=None, choices=LANDINGS, help="every row's settings.landing (default the request's)")
     ap.add_argument("--hold", type=float, default=None, help="every take-off row's takeoff.hold_s (default the request's)")
+    ap.add_argument("--solver", default=None,
+                    help="JSON object of solver.SolverSettings fields for every row, "
+                         "e.g. '{\"perturb_always_cd\": false}'")
     a = ap.parse_args(argv)
     idx = range(len(GRID)) if a.rows is None else [int(i) for i in a.rows.split(",")]
+    solver = json.loads(a.solver) if a.solver else None
     results = []
     for i in idx:
-        res = {"index": i, **run_row(GRID[i], a.time_limit, a.landing, a.hold)}
+        res = {"index": i, **run_row(GRID[i], a.time_limit, a.landing, a.hold, solver)}
         results.append(res)
         print(json.dumps(res), flush=True)
         if a.json:

@@ -406,11 +406,11 @@ def _solution_report(job: Job, stage: Stage) -> dict:
     s = stage.colloc
     d = s.disc
     terms = s.terms(stage.sol.w, job.p)
+    settings = job.solver(d, stage.stats["start"]).settings
     return {"formulation": job.problem.settings.formulation, "scheme": d.scheme, "nodes": d.nodes,
             "substeps": d.substeps, "mesh": list(d.mesh) if d.mesh is not None else None,
             "length_term": terms["length"], "effort": terms["effort"], "smoothness": terms["smoothness"],
-            "hessian": job.solver(d, stage.stats["start"]).settings.hessian,
-            "tol": job.solver(d, stage.stats["start"]).settings.tol}
+            "hessian": settings.hessian, "perturb_always_cd": settings.perturb_always_cd, "tol": settings.tol}
 
 
 def _stored(job: Job, stage: Stage) -> StoredSolution:

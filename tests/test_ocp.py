@@ -326,6 +326,12 @@ def test_impossible_settings_are_refused(settings, field):
     with pytest.raises(ValueError, match="lbfgs_history"):
         SolverSettings(lbfgs_history=0)
     assert SolverSettings().history(11) == 30 and SolverSettings().history(101) == 6
+    with pytest.raises(ValueError, match="perturb_always_cd"):
+        SolverSettings(perturb_always_cd="yes")
+    # The KKT system's constraint block is regularised in every factorisation by default
+    # (solver.py; docs/benchmarks.md, issue 26), and not when asked so.
+    assert SolverSettings().ipopt_options(101)["ipopt.perturb_always_cd"] == "yes"
+    assert "ipopt.perturb_always_cd" not in SolverSettings(perturb_always_cd=False).ipopt_options(101)
     with pytest.raises(ValueError, match="formulation"):
         ProblemSettings("fast")
     with pytest.raises(ValueError, match="weights.length and weights.effort"):
@@ -366,3 +372,25 @@ def test_default_problem_paper_shape(default_result):
     assert np.ptp(v[n // 4:]) < 5
     s = r.summary()
     assert set(s["vs_hill_m"]) == {"K", "HS", "HR"}
+
+
+@pytest.mark.slow
+def test_constraint_regularisation_changes_the_path_not_the_optimum():
+    # A near request (1 kg from the shipped default optimum) with IPOPT's delta_c in every
+    # KKT factorisation (the default) and only where IPOPT finds the matrix singular: the
+    # same optimum, and the summary says which was used.
+    from skijump_pin.jumper.anthropometry import Anthropometry
+    from skijump_pin.outputs.results import COORDINATES
+
+    req = default_request(jumper=Anthropometry(mass=71.0))
+    always = optimise(req, print_level=0)
+    when_singular = optimise(req, print_level=0, solver={"perturb_always_cd": False})
+    for r, flag in ((always, True), (when_singular, False)):
+        assert r.solver["status"] in OK and r.solver["started_from"]["kind"] == "nominal"
+        assert r.solver["perturb_always_cd"] is flag
+    assert always.jump_length == pytest.approx(when_singular.jump_length, abs=0.01)
+    angles = [COORDINATES.index(n) for n in ("torso_pitch", "shoulder", "hip", "body_ski", "v_angle")]
+    t = np.linspace(0.0, min(always.t[-1], when_singular.t[-1]), 200)
+    d = [np.interp(t, always.t, always.q[:, i]) - np.interp(t, when_singular.t, when_singular.q[:, i])
+         for i in angles]
+    assert math.degrees(float(np.sqrt(np.mean(np.square(d))))) < 0.05

@@ -52,6 +52,15 @@ class SolverSettings:
     acceptable_tol: float = 1e-4
     linear_solver: str = "mumps"
     mumps_pivot_order: int = 5  # METIS (docs/benchmarks.md: 1.6x faster than MUMPS's choice)
+    # IPOPT's perturb_always_cd: the constraint block's regularisation -delta_c I (delta_c =
+    # 1e-8 mu^0.25, IPOPT's jacobian_regularization_value and _exponent) in every KKT
+    # factorisation.  Without it IPOPT's solve of the collocation NLP's KKT system fails its
+    # accuracy test (the residual ratio after iterative refinement) at about every other
+    # iteration; IPOPT then treats the matrix as singular and factorises it again with
+    # delta_c.  The constraint Jacobian is close to rank deficient (the V angle's
+    # reference-model rows, docs/benchmarks.md "Near requests"), and with delta_c always in
+    # place each iteration factorises once (docs/benchmarks.md, issue 26).
+    perturb_always_cd: bool = True
     # The derivatives as compiled C code (compiled.py): faster iterations, a compile of
     # tens of seconds once per formulation and mesh kind (docs/benchmarks.md).
     compiled: bool = False
@@ -69,6 +78,8 @@ class SolverSettings:
         mp = self.mumps_pivot_order
         if isinstance(mp, bool) or not isinstance(mp, int) or not 0 <= mp <= 7:
             raise ValueError(f"mumps_pivot_order must be an integer in 0..7, got {mp!r}")
+        if not isinstance(self.perturb_always_cd, bool):
+            raise ValueError(f"perturb_always_cd must be true or false, got {self.perturb_always_cd!r}")
         h = self.lbfgs_history
         if h is not None and (isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= 100):
             raise ValueError(f"lbfgs_history must be an integer in 1..100 or None, got {h!r}")
@@ -88,6 +99,8 @@ class SolverSettings:
                 "ipopt.limited_memory_max_history": self.history(nodes),
                 "ipopt.acceptable_tol": self.acceptable_tol, "ipopt.acceptable_iter": 15,
                 "ipopt.acceptable_constr_viol_tol": 1e-6, "error_on_fail": False}
+        if self.perturb_always_cd:
+            opts["ipopt.perturb_always_cd"] = "yes"
         if self.linear_solver == "mumps":
             opts["ipopt.mumps_pivot_order"] = self.mumps_pivot_order
         if self.print_level == 0:
