@@ -80,6 +80,9 @@ START_VARIANTS = {
     "push6": {f"ipopt.warm_start_{k}": 1e-6 for k in _PUSHES},
     "mu5push6": {"ipopt.mu_init": 1e-5, **{f"ipopt.warm_start_{k}": 1e-6 for k in _PUSHES}},
     "mu7": {"ipopt.mu_init": 1e-7},
+    # IPOPT's acceptable stop after 5 iterations at the acceptable level instead of the job's
+    # 15 (solver.SolverSettings.acceptable_tol): how much of a near request is the L-BFGS tail.
+    "acc5": {"ipopt.acceptable_iter": 5},
 }
 
 
