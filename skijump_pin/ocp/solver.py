@@ -55,9 +55,8 @@ class SolverSettings:
     # IPOPT's perturb_always_cd: the constraint block's regularisation -delta_c I (delta_c =
     # 1e-8 mu^0.25, IPOPT's jacobian_regularization_value and _exponent) in every KKT
     # factorisation.  Without it IPOPT's solve of the collocation NLP's KKT system fails its
-    # accuracy test (the residual ratio after iterative refinement) at about every other
-    # iteration; IPOPT then treats the matrix as singular and factorises it again with
-    # delta_c.  The constraint Jacobian is close to rank deficient (the V angle's
+    # accuracy test (the residual ratio after iterative refinement) at most iterations;
+    # IPOPT then treats the matrix as singular and factorises it again with delta_c.  The constraint Jacobian is close to rank deficient (the V angle's
     # reference-model rows, docs/benchmarks.md "Near requests"), and with delta_c always in
     # place each iteration factorises once (docs/benchmarks.md, issue 26).
     perturb_always_cd: bool = True
