@@ -49,7 +49,7 @@ from skijump_pin.jobs import default_request, optimise  # noqa: E402
 from skijump_pin.jumper.anthropometry import Anthropometry  # noqa: E402
 from skijump_pin.ocp import solver as solver_mod  # noqa: E402
 from skijump_pin.request import Takeoff, Wind  # noqa: E402
-from skijump_pin.jumper.model import COORDINATES  # noqa: E402
+from skijump_pin.studies.compare import angles_rms_deg  # noqa: E402
 
 CASES = {
     "near_mass": lambda: default_request(jumper=Anthropometry(mass=72.0)),  # 2 kg from the shipped default
@@ -196,16 +196,6 @@ def main(argv=None) -> int:
                       + " | ".join(cells) + " |", flush=True)
     print(summary(results, cases, variants))
     return 0
-
-
-ANGLES = [COORDINATES.index(n) for n in COORDINATES if n not in ("base_x", "base_z")]
-
-
-def angles_rms_deg(a, b) -> float:
-    """RMS difference of two results' body angles on their common time span."""
-    t = np.linspace(max(a.t[0], b.t[0]), min(a.t[-1], b.t[-1]), 200)
-    d = [np.interp(t, a.t, a.q[:, i]) - np.interp(t, b.t, b.q[:, i]) for i in ANGLES]
-    return float(np.degrees(np.sqrt(np.mean(np.square(d)))))
 
 
 def summary(results: dict, cases: list, variants: list) -> str:

@@ -15,11 +15,11 @@ from skijump_pin.ocp.problem import FlightProblem, ProblemSettings
 from skijump_pin.request import Settings, Wind
 from skijump_pin.physics.simulate import default_initial_x
 from skijump_pin.ocp.solutions import NOMINAL_DIR, SOLUTION_FILE, StoredSolution, distance
+from skijump_pin.studies.compare import angles_rms_deg
 
 from conftest import random_states
 
 OK = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-ANGLES = (2, 3, 4, 5, 6)  # torso pitch, shoulder, hip, body-ski, V
 
 
 @pytest.fixture(scope="module")
@@ -115,13 +115,6 @@ def test_one_problem_serves_every_jumper(model):
     assert np.allclose(a_env, a_own, rtol=1e-12, atol=1e-9)
 
 
-def _angles_rms_deg(a, b) -> float:
-    """RMS difference of the body angles of two results over the common time span."""
-    t = np.linspace(max(a.t[0], b.t[0]), min(a.t[-1], b.t[-1]), 200)
-    d = [np.interp(t, a.t, a.q[:, i]) - np.interp(t, b.t, b.q[:, i]) for i in ANGLES]
-    return math.degrees(float(np.sqrt(np.mean(np.square(d)))))
-
-
 CASES = {
     "default": dict(),
     "60 kg, 1.70 m": dict(jumper=Anthropometry(60.0, 1.70)),
@@ -147,7 +140,7 @@ def test_fast_and_full_formulations_reach_the_same_optimum(case):
     fast = res["reduced"]
     for f in ("closed_loop", "implicit", "implicit_body"):
         if abs(res[f].jump_length - fast.jump_length) < 0.2:
-            assert _angles_rms_deg(res[f], fast) < 1.0, f
+            assert angles_rms_deg(res[f], fast) < 1.0, f
             continue
         # Two local optima (measured for 60 kg, 1.70 m with the V from the data: the closed
         # loop 93.8 m, the reduced 91.3 m from the same simulation): the formulations must
@@ -169,7 +162,7 @@ def test_default_fast_optimum_is_the_full_closed_loops():
     assert fast.solver["status"] in OK and full.solver["status"] in OK
     assert full.settings["formulation"] == "closed_loop" and full.settings["mesh"] == fast.settings["mesh"]
     assert abs(full.jump_length - fast.jump_length) < 0.2
-    assert _angles_rms_deg(full, fast) < 1.0
+    assert angles_rms_deg(full, fast) < 1.0
     # The open-loop replay drifts (the flight is unstable in pitch): with the field's scale
     # from the four-body model (0.5.0) the default's lands 2.67 m from the optimum (0.48 m
     # with field2014, 0.22 m with the paper's set); the tracked replay holds it within cm.

@@ -380,7 +380,7 @@ def test_constraint_regularisation_changes_the_path_not_the_optimum():
     # KKT factorisation (the default) and only where IPOPT finds the matrix singular: the
     # same optimum, and the summary says which was used.
     from skijump_pin.jumper.anthropometry import Anthropometry
-    from skijump_pin.outputs.results import COORDINATES
+    from skijump_pin.studies.compare import angles_rms_deg
 
     req = default_request(jumper=Anthropometry(mass=71.0))
     always = optimise(req, print_level=0)
@@ -389,8 +389,4 @@ def test_constraint_regularisation_changes_the_path_not_the_optimum():
         assert r.solver["status"] in OK and r.solver["started_from"]["kind"] == "nominal"
         assert r.solver["perturb_always_cd"] is flag
     assert always.jump_length == pytest.approx(when_singular.jump_length, abs=0.01)
-    angles = [COORDINATES.index(n) for n in ("torso_pitch", "shoulder", "hip", "body_ski", "v_angle")]
-    t = np.linspace(0.0, min(always.t[-1], when_singular.t[-1]), 200)
-    d = [np.interp(t, always.t, always.q[:, i]) - np.interp(t, when_singular.t, when_singular.q[:, i])
-         for i in angles]
-    assert math.degrees(float(np.sqrt(np.mean(np.square(d))))) < 0.05
+    assert angles_rms_deg(always, when_singular) < 0.05

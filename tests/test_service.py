@@ -188,9 +188,6 @@ def test_an_athlete_profile_goes_through_the_service(service):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="with the field's set (0.4.0) the fit of the default's 26-node flight (148 m) ends at "
-                          "IPOPT's 1000 iterations near the truth (0.603 / 1.960 / 0.130 against 0.606 / 1.955 / "
-                          "0.133): docs/identification.md", strict=False)
 def test_an_identification_goes_through_the_service(service):
     """The request kind "identify": a measured flight in, the fit, its files and an athlete
     profile out; the profile then goes back in as a jump request's."""

@@ -90,18 +90,23 @@ class SolverSettings:
             return self.lbfgs_history
         return 30 if nodes < 26 else 6
 
+    def kkt_options(self) -> dict:
+        """IPOPT's options of the KKT system's solve: the linear solver, its ordering and the
+        constraint regularisation (also the identification's, studies/identification.py)."""
+        opts = {"ipopt.linear_solver": self.linear_solver}
+        if self.linear_solver == "mumps":
+            opts["ipopt.mumps_pivot_order"] = self.mumps_pivot_order
+        if self.perturb_always_cd:
+            opts["ipopt.perturb_always_cd"] = "yes"
+        return opts
+
     def ipopt_options(self, nodes: int) -> dict:
         opts = {"ipopt.tol": self.tol, "ipopt.max_iter": self.max_iter,
                 "ipopt.max_wall_time": float(self.time_limit_s), "ipopt.print_level": self.print_level,
-                "print_time": False, "ipopt.linear_solver": self.linear_solver,
-                "ipopt.hessian_approximation": self.hessian,
+                "print_time": False, "ipopt.hessian_approximation": self.hessian,
                 "ipopt.limited_memory_max_history": self.history(nodes),
                 "ipopt.acceptable_tol": self.acceptable_tol, "ipopt.acceptable_iter": 15,
-                "ipopt.acceptable_constr_viol_tol": 1e-6, "error_on_fail": False}
-        if self.perturb_always_cd:
-            opts["ipopt.perturb_always_cd"] = "yes"
-        if self.linear_solver == "mumps":
-            opts["ipopt.mumps_pivot_order"] = self.mumps_pivot_order
+                "ipopt.acceptable_constr_viol_tol": 1e-6, "error_on_fail": False, **self.kkt_options()}
         if self.print_level == 0:
             opts["ipopt.sb"] = "yes"
         return opts

@@ -41,6 +41,18 @@ def entity_name(name: str, taken) -> str:
     return out
 
 
+BODY_ANGLES = tuple(i for i, n in enumerate(COORDINATES) if n not in ("base_x", "base_z"))
+
+
+def angles_rms_deg(a: Result, b: Result, samples: int = 200) -> float:
+    """The RMS difference of two jumps' body angles (every coordinate but the base's
+    position) over their common time span, in degrees: how two optima of one request
+    are told apart (issue 26: "the same answers", within 0.5 deg)."""
+    t = np.linspace(max(a.t[0], b.t[0]), min(a.t[-1], b.t[-1]), samples)
+    d = [np.interp(t, a.t, a.q[:, i]) - np.interp(t, b.t, b.q[:, i]) for i in BODY_ANGLES]
+    return float(np.degrees(np.sqrt(np.mean(np.square(d)))))
+
+
 def differences(results: dict) -> list[dict]:
     """One row per jump: its numbers, and their differences to the first jump's."""
     rows, ref = [], None

@@ -46,7 +46,7 @@ import scipy.sparse as sp
 from ..ocp.nlp_sensitivity import Sensitivity, csc_of
 from ..request import (PROFILE_COEFF_RANGE, PROFILE_COEFFICIENTS, PROFILE_PARAMETERS, PROFILE_SCALE_RANGE,
                       PROFILE_SCALES)
-from ..ocp.solver import Progress
+from ..ocp.solver import Progress, SolverSettings
 from ..ocp.transcription import Collocation, Discretisation
 
 COEFFICIENTS, SCALES, FIT_NAMES = PROFILE_COEFFICIENTS, PROFILE_SCALES, PROFILE_PARAMETERS
@@ -351,7 +351,9 @@ class FitProblem:
                 # As the flight solver (solver.SolverSettings): stop after 15 iterations at 100x
                 # the tolerance; the last digits of a noisy fit's dual infeasibility come slowly.
                 "ipopt.acceptable_tol": 100 * tol, "ipopt.acceptable_iter": 15,
-                "ipopt.linear_solver": "mumps", "ipopt.mumps_pivot_order": 5}
+                # The flight solver's KKT options: its collocation rows, close to rank
+                # deficient, are this fit's too (docs/identification.md).
+                **SolverSettings().kkt_options()}
         key = (max_iter, tol, print_level, hessian)
         if getattr(self, "_solvers", None) is None:
             self._solvers, self.progress = {}, Progress(len(self.lbg), self.lbg, self.ubg)
