@@ -38,7 +38,7 @@ from skijump_pin.jobs import default_request, forward_guess
 from skijump_pin.ocp.problem import LENGTH_SCALE, SMOOTH_TAU, TIME_RANGE, ProblemSettings
 from skijump_pin.request import Settings
 from skijump_pin.ocp.solver import Solver, SolverSettings
-from skijump_pin.ocp.transcription import Collocation, Discretisation
+from skijump_pin.ocp.transcription import Collocation
 
 
 def stage_problem(c: Collocation) -> dict:

@@ -130,7 +130,7 @@ def main(argv=None):
               f"{sp['iterations']:>3d},{sm['iterations']:<3d}" + ("" if ok else f"  ({sp['status']}, {sm['status']})"))
         sys.stdout.flush()
     print("-" * len(head))
-    print(f"largest relative difference: " + ", ".join(f"{o} {worst[o]:.1e}" for o in S.OUTPUTS))
+    print("largest relative difference: " + ", ".join(f"{o} {worst[o]:.1e}" for o in S.OUTPUTS))
     print(f"time: NLP sensitivity {nlp['time_s'] + t_dir:.1f} s for all parameters "
           f"({first['time_s'] + t_dir:.1f} s with the first call's builds); FD {t_fd:.1f} s "
           f"({2 * len(names)} re-solves{', without the 4h check' if a.check else ''})")

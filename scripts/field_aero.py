@@ -14,7 +14,6 @@ Run: python scripts/field_aero.py [--only calm|holdout|wind]
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import sys

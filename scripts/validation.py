@@ -458,7 +458,6 @@ def main(argv=None):
     rep_d, rep_er = pm_replays(d, hill, pm, model), pm_replays(er, hill, pm, model)
     gap = pm_sched.jump_length - d["jump_length"]
     effort_term = e0["jump_length"] - d["jump_length"]
-    bounds_term = er["jump_length"] - e0["jump_length"]
     alpha_term = cases["effort0_relaxed_alpha"]["jump_length"] - e0["jump_length"]
     joint_term = cases["effort0_relaxed_v40"]["jump_length"] - cases["effort0_relaxed_alpha"]["jump_length"]
     v_term = er["jump_length"] - cases["effort0_relaxed_v40"]["jump_length"]
@@ -700,7 +699,6 @@ def main(argv=None):
       "the whole jumper changes little, L/D slightly falls; optimum V 26 (Seo et al. 2004), 25-30 (review), 32 "
       "(Liao et al. 2023). What the data cannot fix: the shape between 0 and 24 deg and any fall above 30 (no "
       "numbers); so f is flat there, and the optimal V is left to the trim and the effort.\n")
-    f0 = float(v_angle.factor(0.0))
     share = aero.SKI_FORCE_SHARE
     bw = v_angle.WHOLE_JUMPER_V_STYLE
     w(f"A whole-jumper check of the level at V = 0: V-style lifts {100 * (bw['lift_ratio'] - 1):.0f} % more than "

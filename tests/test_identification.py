@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from skijump_pin.physics import aerodynamics, environment
+from skijump_pin.physics import environment
 from skijump_pin.cli_request import request_dict
 from skijump_pin.physics.hill import get_hill
 from skijump_pin.studies.identification import DEFAULT_FIT, identify, synthetic_flight

@@ -7,13 +7,10 @@ each module is imported first in a fresh interpreter, as a script or a worker wo
 from __future__ import annotations
 
 import ast
-import importlib
 import subprocess
 import sys
-import warnings
 from pathlib import Path
 
-import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "skijump_pin"
 

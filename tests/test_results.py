@@ -11,7 +11,7 @@ import pytest
 
 from skijump_pin.physics.hill import get_hill
 from skijump_pin.jumper.urdf_generator import FRAMES
-from skijump_pin.outputs.results import (ARRAY_FIELDS, BODIES, EXCITATIONS, Result, landing_metrics,
+from skijump_pin.outputs.results import (ARRAY_FIELDS, BODIES, Result, landing_metrics,
                                  landing_vs_hill, summary_table)
 
 Q0 = np.array([10.7, -2.3, 0.35, 0.1, 0.2, 0.17, 0.3])

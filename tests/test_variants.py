@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from skijump_pin.jumper import bodies as B
-from skijump_pin.physics import environment
 from skijump_pin.studies import point_mass
 from skijump_pin.jumper.anthropometry import Anthropometry, segment_bodies, total_mass
 from skijump_pin.ocp.formulations import locked

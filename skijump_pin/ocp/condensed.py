@@ -93,7 +93,7 @@ class StageForm:
         self.N = c.N
         steps = np.asarray(c.disc.steps, int)
         self.node = np.concatenate([[0], np.cumsum(steps)])  # state node of each control node
-        ix = self.ix = c.w_index()
+        self.ix = c.w_index()
         self.x_slice, self.u_slice, self.T_index = slice(0, nx), slice(nx, nx + nu), nx + nu
         self.v_slice = slice(self.nxs, self.nq)
         problem = c.problem

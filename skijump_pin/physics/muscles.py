@@ -62,7 +62,7 @@ broadcasting) and on CasADi SX / MX / DM.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Sequence
 
 import casadi as ca

@@ -39,7 +39,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import lru_cache
-from itertools import product
 from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np

@@ -38,7 +38,7 @@ from ..physics.aero_params import AERODYNAMICS, DEFAULT_AERODYNAMICS
 from ..physics.environment import calibrated_values  # noqa: F401  (identification's name too)
 from ..ocp.formulations import muscle_rows as mr
 from ..ocp.formulations.reduced import PHYS_ROWS
-from ..physics.initial_state import RANGES, initial_state
+from ..physics.initial_state import RANGES
 from .measured import ANGLES, JOINT_ANGLES, MeasuredFlight, check_on_hill
 from ..jumper.model import COORDINATES
 import scipy.sparse as sp
@@ -190,7 +190,7 @@ class FitProblem:
         x0lo, x0hi = _x0_bounds()
         F = ca.Function("colloc", [c.nlp["x"], c.nlp["p"]], [c.nlp["f"], c.nlp["g"]])
         th = ca.MX.sym("theta", nth)
-        lbw, ubw, w_parts, w0_parts = [], [], [th], []
+        lbw, ubw, w_parts = [], [], [th]
         # The values before the fit: the base set's multipliers (the request's default set: a
         # profile's named multipliers replace that set's in a request, builder.Job), scales 1.
         self.cal = np.array([float(np.asarray(base_env)[environment.index(model, n)]) if n in COEFFICIENTS else 1.0
