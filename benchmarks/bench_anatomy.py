@@ -69,7 +69,8 @@ VARIANTS = {"lbfgs": {}, "exact": {"hessian": "exact"}, "compiled": {"compiled":
             # IPOPT's constraint regularisation only where it finds the KKT matrix singular
             # (the job's default before issue 26; solver.SolverSettings.perturb_always_cd)
             "singular": {"perturb_always_cd": False},
-            "history2": {"lbfgs_history": 2}, "history3": {"lbfgs_history": 3}, "history12": {"lbfgs_history": 12}}
+            "history2": {"lbfgs_history": 2}, "history3": {"lbfgs_history": 3}, "history12": {"lbfgs_history": 12},
+            "history20": {"lbfgs_history": 20}}
 # The neighbour start's barrier (solver.START_OPTIONS["neighbour"], overridden for a variant):
 # where IPOPT's barrier parameter and its pushes off the bounds start from a stored optimum.
 _NEIGHBOUR = dict(solver_mod.START_OPTIONS["neighbour"])
@@ -83,6 +84,14 @@ START_VARIANTS = {
     # IPOPT's acceptable stop after 5 iterations at the acceptable level instead of the job's
     # 15 (solver.SolverSettings.acceptable_tol): how much of a near request is the L-BFGS tail.
     "acc5": {"ipopt.acceptable_iter": 5},
+    # IPOPT's inertia-free curvature test (Chiang and Zavala 2014, neg_curv_test_tol: the
+    # manual recommends 1e-12..1e-11) instead of refactorising with a larger delta_w until
+    # the KKT matrix's inertia is right: for the exact Hessian.
+    "nct": {"ipopt.neg_curv_test_tol": 1e-11},
+    # The L-BFGS update's kind and initial scaling (IPOPT's limited_memory_update_type,
+    # limited_memory_initialization): what the tail of a near request's iterations is made of.
+    "sr1": {"ipopt.limited_memory_update_type": "sr1"},
+    "lmscalar2": {"ipopt.limited_memory_initialization": "scalar2"},
 }
 
 

@@ -3,12 +3,15 @@
 
     python benchmarks/bench_sweep.py [--n 40] [--nodes 26] [--setups 1x1,2x1,1x2]
                                      [--grid mass-wind|mass|takeoff-mass] [--orders nearest,given]
+                                     [--derivatives compiled,vm]
 
 Each setup gets fresh servers with empty stores (no job is answered from a store), the
 same 40 requests (a grid over body mass and wind, all distinct), and the sweep's own
 concurrency (the servers' workers in total), in each of the sweep's orders asked for
 (sweep.ORDERS: "nearest" sends next the row nearest to a finished one, "given" the grid's
-own order).  Prints a table: wall time, jumps per minute, the mean request-to-reply time of
+own order), and with each kind of the servers' derivatives asked for (compiled C code, the
+service's default, or CasADi's virtual machine; a compiled run reuses the machine's cached
+libraries, as a running service does).  Prints a table: wall time, jumps per minute, the mean request-to-reply time of
 a row (queueing included), the IPOPT iterations per row, and the ratio to the first run.
 """
 from __future__ import annotations
@@ -50,11 +53,16 @@ def spec(n: int, nodes: int, grid: str = "mass-wind", time_limit: float = 600.0)
     return {"base": base, "grid": g}
 
 
-def run_setup(servers: int, workers: int, sp: dict, tmp: Path, order: str = "nearest") -> dict:
+DERIVATIVES = {"compiled": True, "vm": False}  # ServiceConfig.compiled: C code, or CasADi's virtual machine
+
+
+def run_setup(servers: int, workers: int, sp: dict, tmp: Path, order: str = "nearest",
+              derivatives: str = "compiled") -> dict:
     rep = _ep()
     router = run_router([rep])
     srvs = [Server(ServiceConfig(listen=[_ep()], connect=[rep], results_dir=str(tmp / f"s{servers}x{workers}_{i}"),
-                                 job=DEFAULT_JOB, workers=workers, server_id=f"srv{i}")).start()
+                                 job=DEFAULT_JOB, workers=workers, server_id=f"srv{i}",
+                                 compiled=DERIVATIVES[derivatives])).start()
             for i in range(servers)]
     try:
         with Client(rep) as c:
@@ -73,7 +81,7 @@ def run_setup(servers: int, workers: int, sp: dict, tmp: Path, order: str = "nea
     for r in rows:
         by[r.get("server_id")] = by.get(r.get("server_id"), 0) + 1
     iters = [_iterations(tmp, servers, workers, r) for r in rows if r.get("success")]
-    return {"setup": f"{servers} server(s) x {workers} worker(s), {order}", "rows": len(rows),
+    return {"setup": f"{servers} server(s) x {workers} worker(s), {order}, {derivatives}", "rows": len(rows),
             "iterations": statistics.median(iters) if iters else float("nan"),
             "iterations_max": max(iters) if iters else float("nan"),
             "ok": sum(1 for r in rows if r.get("success")), "wall_s": wall, "per_min": 60 * len(rows) / wall,
@@ -98,6 +106,9 @@ def main(argv=None):
     ap.add_argument("--grid", default="mass-wind", choices=("mass-wind", "mass", "takeoff-mass"))
     ap.add_argument("--time-limit", type=float, default=600.0, help="each request's settings.time_limit_s")
     ap.add_argument("--orders", default="nearest", help="the sweep's orders (sweep.ORDERS), comma separated")
+    ap.add_argument("--derivatives", default="compiled",
+                    help="the servers' derivatives, comma separated: compiled (ServiceConfig.compiled, the default) "
+                         "or vm (CasADi's virtual machine)")
     a = ap.parse_args(argv)
     sp = spec(a.n, a.nodes, a.grid, a.time_limit)
     out = []
@@ -105,15 +116,18 @@ def main(argv=None):
         k = 0
         for s in a.setups.split(","):
             for order in a.orders.split(","):  # each run its own folder: a repeat starts empty too
-                n_srv, n_wrk = (int(v) for v in s.split("x"))
-                out.append(run_setup(n_srv, n_wrk, sp, Path(tmp) / f"run{k}", order))
-                k += 1
+                for der in a.derivatives.split(","):
+                    if der not in DERIVATIVES:
+                        raise SystemExit(f"--derivatives: one of {', '.join(DERIVATIVES)}, got {der!r}")
+                    n_srv, n_wrk = (int(v) for v in s.split("x"))
+                    out.append(run_setup(n_srv, n_wrk, sp, Path(tmp) / f"run{k}", order, der))
+                    k += 1
                 print(f"  {out[-1]['setup']}: {out[-1]['wall_s']:.0f} s", flush=True)
     base = out[0]["wall_s"]
-    print(f"\n{'setup':<40}{'rows':>5}{'ok':>4}{'wall s':>9}{'jumps/min':>11}{'reply s':>9}{'it median':>10}"
+    print(f"\n{'setup':<50}{'rows':>5}{'ok':>4}{'wall s':>9}{'jumps/min':>11}{'reply s':>9}{'it median':>10}"
           f"{'it max':>8}{'speed-up':>10}  by server")
     for r in out:
-        print(f"{r['setup']:<40}{r['rows']:>5}{r['ok']:>4}{r['wall_s']:>9.0f}{r['per_min']:>11.2f}{r['solve_s']:>9.1f}"
+        print(f"{r['setup']:<50}{r['rows']:>5}{r['ok']:>4}{r['wall_s']:>9.0f}{r['per_min']:>11.2f}{r['solve_s']:>9.1f}"
               f"{r['iterations']:>10.0f}{r['iterations_max']:>8.0f}{base / r['wall_s']:>10.2f}  {r['by_server']}")
 
 

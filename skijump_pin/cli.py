@@ -44,7 +44,8 @@ def cmd_optimise(args) -> int:
     quiet = args.json or args.quiet
     warm = load_warm_start(args.warm_start, "--warm-start") if args.warm_start else None
     store = local_store()
-    result = optimise(req, print_level=0 if quiet else 5, warm_start=warm, store=[store])
+    result = optimise(req, print_level=0 if quiet else 5, warm_start=warm, store=[store],
+                      solver={"compiled": True} if args.compiled else None)
     files = write_outputs(result, Path(args.out), jumper_model(req.jumper), get_hill(req.hill))
     if result.solution is not None and result.solution.meta.get("converged"):
         result.solution.meta["source"] = str(Path(args.out).resolve())
@@ -147,6 +148,9 @@ def build_parser() -> argparse.ArgumentParser:
     po.add_argument("--quiet", action="store_true", help="no IPOPT output")
     po.add_argument("--warm-start", default=None, metavar="DIR",
                     help="start from the result in DIR (an earlier --out folder) instead of a simulation")
+    po.add_argument("--compiled", action="store_true",
+                    help="the NLP's derivatives as compiled C code, as the service solves (about 0.8x the solve time "
+                         "after a compile of 10-35 s the first time on this machine; docs/service.md)")
     po.set_defaults(func=cmd_optimise)
     ps = sub.add_parser("simulate", help="forward-simulate a jump with the initial posture held")
     add_request_args(ps)

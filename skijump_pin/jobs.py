@@ -406,11 +406,13 @@ def _solution_report(job: Job, stage: Stage) -> dict:
     s = stage.colloc
     d = s.disc
     terms = s.terms(stage.sol.w, job.p)
-    settings = job.solver(d, stage.stats["start"]).settings
+    solver = job.solver(d, stage.stats["start"])
+    settings = solver.settings
     return {"formulation": job.problem.settings.formulation, "scheme": d.scheme, "nodes": d.nodes,
             "substeps": d.substeps, "mesh": list(d.mesh) if d.mesh is not None else None,
             "length_term": terms["length"], "effort": terms["effort"], "smoothness": terms["smoothness"],
-            "hessian": settings.hessian, "perturb_always_cd": settings.perturb_always_cd, "tol": settings.tol}
+            "hessian": settings.hessian, "perturb_always_cd": settings.perturb_always_cd,
+            "compiled": solver.compiled, "tol": settings.tol}
 
 
 def _stored(job: Job, stage: Stage) -> StoredSolution:
@@ -512,16 +514,18 @@ def load_warm_start(folder, name: str) -> Result:
 
 
 def run_job(request: JumpRequest, out_dir: Path, progress=None, should_stop=None, warm_start=None,
-            store=None, remote=None) -> dict:
+            store=None, remote=None, solver: dict | None = None) -> dict:
     """Service/CLI entry point: optimise, write all files, return the summary dict.
     `warm_start` is the folder of the stored result that `request.warm_start` names (the
     service resolves the job id in its store); `store` the folders of stored results to
-    start from the nearest of; `remote` the other servers' (optimise)."""
+    start from the nearest of; `remote` the other servers' (optimise); `solver` the
+    server's solver.SolverSettings fields (service.server.ServiceConfig.solver_settings)."""
     if request.warm_start is not None and warm_start is None:
         raise ValueError(f"warm_start: job {request.warm_start} names a stored result; "
                          "pass its folder as warm_start (the service does)")
     warm = load_warm_start(warm_start, "warm_start") if warm_start is not None else None
-    result = optimise(request, progress, should_stop, warm_start=warm, print_level=0, store=store, remote=remote)
+    result = optimise(request, progress, should_stop, warm_start=warm, print_level=0, store=store, remote=remote,
+                      solver=solver)
     model, hill = jumper_model(request.jumper), get_hill(request.hill)
     files = write_outputs(result, Path(out_dir), model, hill)
     summary = result.summary()

@@ -116,6 +116,58 @@ def test_block_derivatives_are_casadis_derivatives_of_the_whole_nlp(model, form,
         assert A.nnz() <= 1.1 * B.nnz()  # no structural fill the blocks do not have
 
 
+def test_compiled_block_derivatives_are_the_virtual_machines(model, monkeypatch):
+    # The service solves with the blocks' derivatives as compiled C (compiled.py,
+    # service.server.ServiceConfig.compiled): the same functions, so the same values to
+    # rounding, on a mesh with substeps and a refined interval (two of the block kinds).
+    c = Collocation(FlightProblem(model, get_hill("okurayama"), ProblemSettings()),
+                    Discretisation(nodes=11, mesh=(2, 1, 3, 1, 1, 1, 1, 2, 1, 1)))
+    rng = np.random.default_rng(5)
+    w = rng.uniform(np.maximum(c.lbw, -2), np.minimum(c.ubw, 2))
+    x0 = np.concatenate([rng.uniform(-0.5, 0.5, 14), np.full(24, 0.05)])
+    p = c.problem.parameters(x0, c.problem.env((-1.5, 0.5)), Weights(1.0, 0.7, 0.3))
+    import skijump_pin.ocp.compiled as compiled_mod
+
+    built, compile_functions = [], compiled_mod.compile_functions
+
+    def recorded(fns):
+        out = compile_functions(fns)
+        built.extend(out)
+        return out
+
+    monkeypatch.setattr(compiled_mod, "compile_functions", recorded)
+    b = c.blocks
+    pairs = ((b.grad_f(), b.grad_f(True)), (b.jac_g(), b.jac_g(True)))
+    assert built and all(f.class_name() == "External" for f in built)  # really the C code
+    for vm, cc in pairs:
+        for a, bb in zip(vm(w, p), cc(w, p)):
+            a, bb = ca.DM(a), ca.DM(bb)
+            assert a.sparsity() == bb.sparsity()
+            ref = np.abs(np.array(a.nonzeros())).max()
+            assert np.allclose(bb.nonzeros(), a.nonzeros(), rtol=1e-12, atol=1e-12 * max(ref, 1.0))
+
+
+def test_a_failed_compile_falls_back_to_the_virtual_machine(model, monkeypatch):
+    # Without a working C compiler the compiled settings (the service's default) must still
+    # solve, with CasADi's own derivatives, and say so (Solver.compiled, solver.compiled in
+    # the summary), rather than fail every job.
+    import skijump_pin.ocp.compiled as compiled_mod
+    from skijump_pin.ocp.solver import Solver
+
+    def broken(functions):
+        raise RuntimeError("gcc failed: no compiler here")
+
+    monkeypatch.setattr(compiled_mod, "compile_functions", broken)
+    c = Collocation(FlightProblem(model, get_hill("okurayama"), ProblemSettings()), Discretisation(nodes=11))
+    s = Solver(c, SolverSettings(compiled=True, print_level=0))
+    assert s.compiled is True
+    with pytest.warns(RuntimeWarning, match="compiled derivatives unavailable .*gcc failed"):
+        d = s.derivatives()
+    assert s.compiled is False and set(d) == {"grad_f", "jac_g"}
+    with pytest.raises(ValueError, match="compiled must be true or false"):
+        SolverSettings(compiled="yes")
+
+
 def test_refined_mesh_splits_the_control_intervals_above_the_tolerance():
     # One local error per collocation interval; a control interval is split (its
     # collocation intervals doubled, capped) when any of its own errors exceeds tol.
@@ -301,6 +353,20 @@ def test_warm_start_from_an_earlier_result(tmp_path, calm):
     assert states.solver["status"] in OK and states.solver["start"] == "resume"
     assert states.solver["iterations"] < calm.solver["iterations"]
     assert states.jump_length == pytest.approx(calm.jump_length, abs=0.05)
+
+
+def test_cli_solves_with_compiled_derivatives_when_asked(tmp_path, monkeypatch):
+    # `skijump optimise --compiled` solves as the service does; the summary says so, and
+    # the jump is the library default's (the same NLP).
+    from skijump_pin import cli
+
+    monkeypatch.setattr(cli, "local_store", lambda: tmp_path / "store")
+    args = ["--nodes", "11", "--refine-tol", "0", "--quiet"]
+    assert cli.main(["optimise", *args, "--compiled", "--out", str(tmp_path / "c")]) == 0
+    assert cli.main(["optimise", *args, "--out", str(tmp_path / "vm")]) == 0
+    c, vm = (json.loads((tmp_path / k / "summary.json").read_text()) for k in ("c", "vm"))
+    assert c["solver"]["compiled"] is True and vm["solver"]["compiled"] is False
+    assert c["solver"]["status"] in OK and c["jump_length_m"] == pytest.approx(vm["jump_length_m"], abs=1e-3)
 
 
 def test_cli_refuses_a_folder_without_a_result(tmp_path, capsys):

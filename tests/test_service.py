@@ -5,14 +5,12 @@ The solver job is ``skijump_pin.jobs:run_job`` (the real optimisation) unless
 """
 from __future__ import annotations
 
-import importlib.util
 import json
 import os
 import signal
 import socket
 import threading
 import time
-from pathlib import Path
 
 import pytest
 
@@ -62,6 +60,16 @@ def service(tmp_path_factory):
     srv.stop()
 
 
+def test_service_config_checks_its_fields():
+    assert ServiceConfig().solver_settings() == {"compiled": True}
+    assert ServiceConfig(compiled=False).solver_settings() == {"compiled": False}
+    for bad in ("yes", 1, None):
+        with pytest.raises(ValueError, match="compiled must be true or false"):
+            ServiceConfig(compiled=bad)
+    with pytest.raises(ValueError, match="workers must be in 1..64"):
+        ServiceConfig(workers=0)
+
+
 def test_round_trip_progress_and_fetch(service, tmp_path):
     srv, ep, c = service
     events = []
@@ -79,6 +87,10 @@ def test_round_trip_progress_and_fetch(service, tmp_path):
     direct = load_job(JOB)(parse_request(payload), tmp_path / "direct")
     assert res["jump_length"] == pytest.approx(direct["jump_length"], abs=1e-3)
     assert res["summary"]["solver"]["status"] == direct["solver"]["status"]
+    # The service solves with compiled derivatives (ServiceConfig.compiled, its default), the
+    # library without; the summary says which, and the answers are the same.
+    if JOB == DEFAULT_JOB:
+        assert res["summary"]["solver"]["compiled"] is True and direct["solver"]["compiled"] is False
     # Stored files can be fetched, the recording included; names come from the service.
     job_id = res["job_id"]
     # The reply names where to fetch the result, and no path on the server.

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Optional
 
@@ -79,6 +80,8 @@ class SolverSettings:
             raise ValueError(f"mumps_pivot_order must be an integer in 0..7, got {mp!r}")
         if not isinstance(self.perturb_always_cd, bool):
             raise ValueError(f"perturb_always_cd must be true or false, got {self.perturb_always_cd!r}")
+        if not isinstance(self.compiled, bool):
+            raise ValueError(f"compiled must be true or false, got {self.compiled!r}")
         h = self.lbfgs_history
         if h is not None and (isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= 100):
             raise ValueError(f"lbfgs_history must be an integer in 1..100 or None, got {h!r}")
@@ -173,17 +176,33 @@ class Solver:
 
     def __init__(self, colloc, settings: SolverSettings = SolverSettings()):
         self.colloc, self.settings = colloc, settings
+        self.compiled = settings.compiled  # False once a compile failed (derivatives)
         self._solvers = {}
         self.progress = Progress(colloc.ng, colloc.lbg, colloc.ubg)
 
     def derivatives(self) -> dict:
-        """The NLP's derivatives assembled from its blocks (nlp_blocks.py), built once."""
+        """The NLP's derivatives assembled from its blocks (nlp_blocks.py), built once.
+        Compiled (settings.compiled) where the C compiler works; where it does not, the
+        same derivatives by CasADi's virtual machine, with a warning: slower, not wrong.
+        `self.compiled` says which the solves use (the summary's solver.compiled)."""
         if not hasattr(self, "_derivatives"):
-            b, cc = self.colloc.blocks, self.settings.compiled
-            self._derivatives = {"grad_f": b.grad_f(cc), "jac_g": b.jac_g(cc)}
-            if self.settings.hessian == "exact":
-                self._derivatives["hess_lag"] = b.hess_lag(cc)
+            try:
+                self._derivatives = self._built_derivatives(self.compiled)
+            except (RuntimeError, OSError) as e:
+                if not self.compiled:
+                    raise
+                warnings.warn(f"compiled derivatives unavailable ({str(e)[:300]}); using CasADi's virtual machine",
+                              RuntimeWarning, stacklevel=2)
+                self.compiled = False
+                self._derivatives = self._built_derivatives(False)
         return self._derivatives
+
+    def _built_derivatives(self, compiled: bool) -> dict:
+        b = self.colloc.blocks
+        out = {"grad_f": b.grad_f(compiled), "jac_g": b.jac_g(compiled)}
+        if self.settings.hessian == "exact":
+            out["hess_lag"] = b.hess_lag(compiled)
+        return out
 
     def nlpsol(self, start: str = "cold") -> ca.Function:
         if start not in START_OPTIONS:

@@ -6,6 +6,7 @@ The main CLI (skijump_pin/cli.py) calls ``add_cli(subparsers)``; each subcommand
 """
 from __future__ import annotations
 
+import argparse
 import json
 import logging
 import re
@@ -37,7 +38,7 @@ def cmd_serve(args) -> int:
                         connect=args.connect, mode=args.mode or (None if args.zenoh_config else "peer"),
                         prefix=args.prefix, results_dir=args.results, workers=args.workers,
                         max_queue=args.max_queue, zenoh_config=args.zenoh_config, server_id=args.id,
-                        **({"job": args.job} if args.job else {}))
+                        compiled=args.compiled, **({"job": args.job} if args.job else {}))
     Server(cfg).serve_forever()
     return 0
 
@@ -218,6 +219,9 @@ def add_cli(subparsers) -> None:
     ps.add_argument("--max-queue", type=int, default=8, help="queued jobs beyond free workers before 'busy'")
     ps.add_argument("--id", default=None, help="server id (default: random)")
     ps.add_argument("--job", default=None, help="solver entry point module:function (default skijump_pin.jobs:run_job)")
+    ps.add_argument("--compiled", action=argparse.BooleanOptionalAction, default=True,
+                    help="the NLP's derivatives as compiled C code: faster solves after a compile of 10-35 s the "
+                         "first time a formulation is solved on this machine (default on)")
     ps.set_defaults(func=cmd_serve)
 
     pr = subparsers.add_parser("router", help="run a Zenoh router for servers and clients on several machines")

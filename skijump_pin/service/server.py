@@ -71,6 +71,11 @@ class ServiceConfig:
     zenoh_config: Optional[str] = None  # JSON5 file: auth (usrpwd), access_control, TLS ...
     server_id: Optional[str] = None
     grace_s: float = 120.0  # hard wall limit = settings.time_limit_s + grace_s, then kill
+    # The jump job's NLP derivatives as compiled C (solver.SolverSettings.compiled): a near
+    # request's solve about 0.77x (docs/benchmarks.md, issue 26), for a compile of about
+    # 10-35 s the first time a formulation and mesh kind is solved on a machine (cached on
+    # disk, ocp/compiled.py).  A service pays it once and then serves many requests.
+    compiled: bool = True
 
     def __post_init__(self):
         if not 1 <= int(self.workers) <= 64:
@@ -85,6 +90,12 @@ class ServiceConfig:
             raise ValueError(f"server_id must be 1..64 characters of [A-Za-z0-9_-], got {self.server_id!r}")
         if self.mode not in (None, "peer", "client", "router"):
             raise ValueError(f"mode must be peer, client or router, got {self.mode!r}")
+        if not isinstance(self.compiled, bool):
+            raise ValueError(f"compiled must be true or false, got {self.compiled!r}")
+
+    def solver_settings(self) -> dict:
+        """The solver.SolverSettings fields the jump job solves with (jobs.run_job's solver)."""
+        return {"compiled": self.compiled}
 
 
 def zenoh_config(mode=None, listen=(), connect=(), config_file=None, user=None, password=None):
@@ -130,7 +141,7 @@ class Slot(threading.Thread):
     def __init__(self, server: "Server", index: int):
         super().__init__(name=f"skijump-slot-{index}", daemon=True)
         self.server, self.index = server, index
-        self.worker = WorkerProcess(server.cfg.job)
+        self.worker = WorkerProcess(server.cfg.job, server.cfg.solver_settings())
         self.job: Optional[Job] = None
         self.restarts = 0
         self.start_failures = 0

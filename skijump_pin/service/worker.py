@@ -37,7 +37,7 @@ def load_job(path: str):
     return getattr(importlib.import_module(mod), fn)
 
 
-def worker_main(conn, stop, job_path: str) -> None:  # runs in the child process
+def worker_main(conn, stop, job_path: str, solver: dict | None = None) -> None:  # runs in the child process
     os.environ.setdefault("CI", "1")  # rerun: no analytics notice from a service
     from skijump_pin.identify_request import parse_service_request
 
@@ -73,6 +73,8 @@ def worker_main(conn, stop, job_path: str) -> None:  # runs in the child process
                 kw["store"] = [Path(store_dir)]
                 if "remote" in inspect.signature(fn).parameters:  # the stored optima of the other servers
                     kw["remote"] = _remote_lookup(conn, job_id)
+            if solver and "solver" in inspect.signature(fn).parameters:  # the server's solver settings
+                kw["solver"] = dict(solver)
             summary = fn(req, Path(out_dir), progress=progress, should_stop=stop.is_set, **kw)
             conn.send(("done", job_id, summary))
         except BaseException as e:  # a bug in the job: report it, stay alive
@@ -94,8 +96,8 @@ def _remote_lookup(conn, job_id: str):
 class WorkerProcess:
     """A worker process and its pipe; ``start`` spawns, ``kill`` ends it."""
 
-    def __init__(self, job_path: str):
-        self.job_path = job_path
+    def __init__(self, job_path: str, solver: dict | None = None):
+        self.job_path, self.solver = job_path, dict(solver or {})
         self.proc = None
         self.conn = None
         self.stop = CTX.Event()
@@ -103,7 +105,7 @@ class WorkerProcess:
 
     def start(self, ready_timeout: float = 120.0) -> None:
         parent, child = CTX.Pipe()
-        self.proc = CTX.Process(target=worker_main, args=(child, self.stop, self.job_path), daemon=True)
+        self.proc = CTX.Process(target=worker_main, args=(child, self.stop, self.job_path, self.solver), daemon=True)
         self.proc.start()
         child.close()
         self.conn = parent
