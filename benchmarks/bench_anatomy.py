@@ -92,6 +92,10 @@ START_VARIANTS = {
     # limited_memory_initialization): what the tail of a near request's iterations is made of.
     "sr1": {"ipopt.limited_memory_update_type": "sr1"},
     "lmscalar2": {"ipopt.limited_memory_initialization": "scalar2"},
+    # MUMPS's pivoting threshold (IPOPT's mumps_pivtol, default 1e-6) and its scalings
+    # (mumps_permuting_scaling 7, mumps_scaling 77 by default): what one factorisation costs.
+    "pivtol8": {"ipopt.mumps_pivtol": 1e-8},
+    "noscale": {"ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0},
 }
 
 

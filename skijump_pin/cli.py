@@ -149,8 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
     po.add_argument("--warm-start", default=None, metavar="DIR",
                     help="start from the result in DIR (an earlier --out folder) instead of a simulation")
     po.add_argument("--compiled", action="store_true",
-                    help="the NLP's derivatives as compiled C code, as the service solves (about 0.8x the solve time "
-                         "after a compile of 10-35 s the first time on this machine; docs/service.md)")
+                    help="the NLP's blocks and derivatives as compiled C code, as the service solves (about 0.6x the "
+                         "solve time after a compile of about 20 s the first time on this machine; docs/service.md)")
     po.set_defaults(func=cmd_optimise)
     ps = sub.add_parser("simulate", help="forward-simulate a jump with the initial posture held")
     add_request_args(ps)

@@ -117,9 +117,10 @@ def test_block_derivatives_are_casadis_derivatives_of_the_whole_nlp(model, form,
 
 
 def test_compiled_block_derivatives_are_the_virtual_machines(model, monkeypatch):
-    # The service solves with the blocks' derivatives as compiled C (compiled.py,
-    # service.server.ServiceConfig.compiled): the same functions, so the same values to
-    # rounding, on a mesh with substeps and a refined interval (two of the block kinds).
+    # The service solves with the blocks and their derivatives as compiled C (compiled.py,
+    # service.server.ServiceConfig.compiled): f and g, the gradient and the Jacobian are
+    # the same functions, so the same values to rounding, on a mesh with substeps and a
+    # refined interval (two of the block kinds).
     c = Collocation(FlightProblem(model, get_hill("okurayama"), ProblemSettings()),
                     Discretisation(nodes=11, mesh=(2, 1, 3, 1, 1, 1, 1, 2, 1, 1)))
     rng = np.random.default_rng(5)
@@ -137,7 +138,7 @@ def test_compiled_block_derivatives_are_the_virtual_machines(model, monkeypatch)
 
     monkeypatch.setattr(compiled_mod, "compile_functions", recorded)
     b = c.blocks
-    pairs = ((b.grad_f(), b.grad_f(True)), (b.jac_g(), b.jac_g(True)))
+    pairs = ((b.nlp_function(), b.nlp_function(True)), (b.grad_f(), b.grad_f(True)), (b.jac_g(), b.jac_g(True)))
     assert built and all(f.class_name() == "External" for f in built)  # really the C code
     for vm, cc in pairs:
         for a, bb in zip(vm(w, p), cc(w, p)):
@@ -163,7 +164,7 @@ def test_a_failed_compile_falls_back_to_the_virtual_machine(model, monkeypatch):
     assert s.compiled is True
     with pytest.warns(RuntimeWarning, match="compiled derivatives unavailable .*gcc failed"):
         d = s.derivatives()
-    assert s.compiled is False and set(d) == {"grad_f", "jac_g"}
+    assert s.compiled is False and set(d) == {"grad_f", "jac_g"}  # and no compiled "nlp"
     with pytest.raises(ValueError, match="compiled must be true or false"):
         SolverSettings(compiled="yes")
 

@@ -93,11 +93,13 @@ class BlockNLP:
         V = ca.reshape(self.w[b.cols.ravel().tolist()], b.cols.shape[1], b.n)
         return V, ca.DM(b.c), ca.repmat(self.p if P is None else P, 1, b.n)
 
-    def expressions(self) -> tuple:
-        """(f, g) as MX expressions of self.w and self.p."""
+    def expressions(self, compiled: bool = False) -> tuple:
+        """(f, g) as MX expressions of self.w and self.p (with `compiled`, of the blocks as
+        C code: each of IPOPT's f and g evaluations runs every block, so the VM's cost is
+        paid at each)."""
         gs, f = [], 0
-        for b in self.blocks:
-            G, F = b.fn.map(b.n, "serial")(*self._args(b))
+        for b, fn in zip(self.blocks, self._maybe_compiled([b.fn for b in self.blocks], compiled)):
+            G, F = fn.map(b.n, "serial")(*self._args(b))
             gs.append(ca.vec(G))
             f = f + ca.sum2(F)
         return f, ca.vertcat(*gs)
@@ -131,7 +133,7 @@ class BlockNLP:
         if sp.nnz() != len(R):
             raise ValueError("blocks overlap: an entry of the Jacobian is given twice")
         J = ca.MX(sp, ca.vertcat(*vals)[order.tolist()])
-        _, g = self.expressions()
+        _, g = self.expressions(compiled)
         return ca.Function("nlp_jac_g", [self.w, self.p], [g, J], ["x", "p"], ["g", "jac_g_x"])
 
     def grad_f(self, compiled: bool = False) -> ca.Function:
@@ -147,7 +149,7 @@ class BlockNLP:
         for fn, b in zip(self._maybe_compiled(fns, compiled), which):
             idx.append(b.cols.ravel())  # instance by instance, nv each (column-major map)
             vals.append(ca.vec(fn.map(b.n, "serial")(*self._args(b))))
-        f, _ = self.expressions()
+        f, _ = self.expressions(compiled)
         idx = np.concatenate(idx)
         grad = ca.mtimes(_scatter(self.nw, idx), ca.vertcat(*vals))
         return ca.Function("nlp_grad_f", [self.w, self.p], [f, grad], ["x", "p"], ["f", "grad_f_x"])
@@ -187,3 +189,8 @@ class BlockNLP:
     def nlp(self) -> dict:
         f, g = self.expressions()
         return {"x": self.w, "p": self.p, "f": f, "g": g}
+
+    def nlp_function(self, compiled: bool = False) -> ca.Function:
+        """(x, p) -> (f, g): the NLP for nlpsol, its blocks as C code with `compiled`."""
+        f, g = self.expressions(compiled)
+        return ca.Function("nlp", [self.w, self.p], [f, g], ["x", "p"], ["f", "g"])

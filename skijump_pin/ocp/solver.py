@@ -57,12 +57,14 @@ class SolverSettings:
     # 1e-8 mu^0.25, IPOPT's jacobian_regularization_value and _exponent) in every KKT
     # factorisation.  Without it IPOPT's solve of the collocation NLP's KKT system fails its
     # accuracy test (the residual ratio after iterative refinement) at most iterations;
-    # IPOPT then treats the matrix as singular and factorises it again with delta_c.  The constraint Jacobian is close to rank deficient (the V angle's
-    # reference-model rows, docs/benchmarks.md "Near requests"), and with delta_c always in
-    # place each iteration factorises once (docs/benchmarks.md, issue 26).
+    # IPOPT then treats the matrix as singular and factorises it again with delta_c.  The
+    # constraint Jacobian is close to rank deficient (the V angle's reference-model rows,
+    # docs/benchmarks.md "Near requests"), and with delta_c always in place each iteration
+    # factorises once (docs/benchmarks.md, issue 26).
     perturb_always_cd: bool = True
-    # The derivatives as compiled C code (compiled.py): faster iterations, a compile of
-    # tens of seconds once per formulation and mesh kind (docs/benchmarks.md).
+    # The NLP's blocks and their derivatives as compiled C code (compiled.py): faster
+    # iterations, a compile of tens of seconds once per formulation and mesh kind and machine
+    # (docs/benchmarks.md); the service's default (service.server.ServiceConfig.compiled).
     compiled: bool = False
 
     def __post_init__(self):
@@ -200,6 +202,8 @@ class Solver:
     def _built_derivatives(self, compiled: bool) -> dict:
         b = self.colloc.blocks
         out = {"grad_f": b.grad_f(compiled), "jac_g": b.jac_g(compiled)}
+        if compiled:  # f and g too (the "nlp" entry is nlpsol's problem, not an option)
+            out["nlp"] = b.nlp_function(True)
         if self.settings.hessian == "exact":
             out["hess_lag"] = b.hess_lag(compiled)
         return out
@@ -208,9 +212,15 @@ class Solver:
         if start not in START_OPTIONS:
             raise ValueError(f"start must be one of {', '.join(START_OPTIONS)}, got {start!r}")
         if start not in self._solvers:
+            derivatives = dict(self.derivatives())
+            nlp = derivatives.pop("nlp", self.colloc.nlp)
+            if nlp is not self.colloc.nlp:
+                # C code has no derivatives for CasADi's own gradient of the Lagrangian
+                # (nlp_grad: lam_p, which nothing here reads); IPOPT's multipliers are unchanged.
+                derivatives.update(calc_lam_p=False, no_nlp_grad=True)
             opts = {**self.settings.ipopt_options(self.colloc.N), "iteration_callback": self.progress,
-                    **START_OPTIONS[start], **self.derivatives()}
-            self._solvers[start] = ca.nlpsol("flight", "ipopt", self.colloc.nlp, opts)
+                    **START_OPTIONS[start], **derivatives}
+            self._solvers[start] = ca.nlpsol("flight", "ipopt", nlp, opts)
         return self._solvers[start]
 
     def solve(self, w0, p, start="cold", progress=None, should_stop=None, lam_g0=None, lam_x0=None) -> Solution:

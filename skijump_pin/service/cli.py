@@ -220,8 +220,8 @@ def add_cli(subparsers) -> None:
     ps.add_argument("--id", default=None, help="server id (default: random)")
     ps.add_argument("--job", default=None, help="solver entry point module:function (default skijump_pin.jobs:run_job)")
     ps.add_argument("--compiled", action=argparse.BooleanOptionalAction, default=True,
-                    help="the NLP's derivatives as compiled C code: faster solves after a compile of 10-35 s the "
-                         "first time a formulation is solved on this machine (default on)")
+                    help="the NLP's blocks and derivatives as compiled C code: faster solves after a compile of "
+                         "about 20 s the first time a formulation is solved on this machine (default on)")
     ps.set_defaults(func=cmd_serve)
 
     pr = subparsers.add_parser("router", help="run a Zenoh router for servers and clients on several machines")

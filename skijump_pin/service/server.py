@@ -71,10 +71,10 @@ class ServiceConfig:
     zenoh_config: Optional[str] = None  # JSON5 file: auth (usrpwd), access_control, TLS ...
     server_id: Optional[str] = None
     grace_s: float = 120.0  # hard wall limit = settings.time_limit_s + grace_s, then kill
-    # The jump job's NLP derivatives as compiled C (solver.SolverSettings.compiled): a near
-    # request's solve about 0.77x (docs/benchmarks.md, issue 26), for a compile of about
-    # 10-35 s the first time a formulation and mesh kind is solved on a machine (cached on
-    # disk, ocp/compiled.py).  A service pays it once and then serves many requests.
+    # The jump job's NLP blocks and derivatives as compiled C (solver.SolverSettings.compiled):
+    # a near request's solve about 0.6x (docs/benchmarks.md, issue 26), for a compile of about
+    # 20 s the first time a formulation and mesh kind is solved on a machine (cached on disk,
+    # ocp/compiled.py).  A service pays it once and then serves many requests.
     compiled: bool = True
 
     def __post_init__(self):
