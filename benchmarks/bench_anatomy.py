@@ -70,7 +70,10 @@ VARIANTS = {"lbfgs": {}, "exact": {"hessian": "exact"}, "compiled": {"compiled":
             # (the job's default before issue 26; solver.SolverSettings.perturb_always_cd)
             "singular": {"perturb_always_cd": False},
             "history2": {"lbfgs_history": 2}, "history3": {"lbfgs_history": 3}, "history12": {"lbfgs_history": 12},
-            "history20": {"lbfgs_history": 20}}
+            "history20": {"lbfgs_history": 20},
+            # IPOPT's Sherman-Morrison back-solves with the L-BFGS matrix, 2 x history per iteration
+            # (the job's default before issue 26; solver.SolverSettings.lbfgs_aug_solver)
+            "sm": {"lbfgs_aug_solver": "sherman-morrison"}}
 # The neighbour start's barrier (solver.START_OPTIONS["neighbour"], overridden for a variant):
 # where IPOPT's barrier parameter and its pushes off the bounds start from a stored optimum.
 _NEIGHBOUR = dict(solver_mod.START_OPTIONS["neighbour"])

@@ -2,7 +2,7 @@
 
 Run by hand: .venv/bin/python benchmarks/bench_requests.py [--rows 0,3,7] [--json out.json]
                                                           [--time-limit S] [--landing telemark]
-                                                          [--hold S] [--solver JSON]
+                                                          [--hold S] [--solver JSON] [--cold]
 
 A fixed grid of plausible requests (GRID: 32 rows over body mass 55-80 kg, height
 1.65-1.95 m, in-run speed 86-97 km/h, wind -2..+2 m/s along the slope at K, both named
@@ -78,10 +78,10 @@ def request_of(row: dict, time_limit: float | None = None, landing: str | None =
 
 
 def run_row(row: dict, time_limit: float | None, landing: str | None = None, hold: float | None = None,
-            solver: dict | None = None) -> dict:
+            solver: dict | None = None, cold: bool = False) -> dict:
     request = parse_request(request_of(row, time_limit, landing, hold))
     t0 = time.perf_counter()
-    r = optimise(request, print_level=0, solver=solver)
+    r = optimise(request, print_level=0, solver=solver, use_nominal=not cold)
     wall = time.perf_counter() - t0
     s = r.solver
     return {**row, "status": s.get("status"), "converged": s.get("status") in CONVERGED,
@@ -118,12 +118,15 @@ def main(argv=None) -> int:
     ap.add_argument("--solver", default=None,
                     help="JSON object of solver.SolverSettings fields for every row, "
                          "e.g. '{\"perturb_always_cd\": false}'")
+    ap.add_argument("--cold", action="store_true",
+                    help="no shipped optimum as a start (jobs.optimise use_nominal=False): each row from its "
+                         "simulation, issue 26's 'no stored optimum within the near distance'")
     a = ap.parse_args(argv)
     idx = range(len(GRID)) if a.rows is None else [int(i) for i in a.rows.split(",")]
     solver = json.loads(a.solver) if a.solver else None
     results = []
     for i in idx:
-        res = {"index": i, **run_row(GRID[i], a.time_limit, a.landing, a.hold, solver)}
+        res = {"index": i, **run_row(GRID[i], a.time_limit, a.landing, a.hold, solver, a.cold)}
         results.append(res)
         print(json.dumps(res), flush=True)
         if a.json:

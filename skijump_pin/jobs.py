@@ -412,7 +412,7 @@ def _solution_report(job: Job, stage: Stage) -> dict:
             "substeps": d.substeps, "mesh": list(d.mesh) if d.mesh is not None else None,
             "length_term": terms["length"], "effort": terms["effort"], "smoothness": terms["smoothness"],
             "hessian": settings.hessian, "perturb_always_cd": settings.perturb_always_cd,
-            "compiled": solver.compiled, "tol": settings.tol}
+            "compiled": solver.compiled, "lbfgs_aug_solver": settings.lbfgs_aug_solver, "tol": settings.tol}
 
 
 def _stored(job: Job, stage: Stage) -> StoredSolution:

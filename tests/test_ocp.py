@@ -399,6 +399,10 @@ def test_impossible_settings_are_refused(settings, field):
     # (solver.py; docs/benchmarks.md, issue 26), and not when asked so.
     assert SolverSettings().ipopt_options(101)["ipopt.perturb_always_cd"] == "yes"
     assert "ipopt.perturb_always_cd" not in SolverSettings(perturb_always_cd=False).ipopt_options(101)
+    # The L-BFGS term is factorised with the KKT matrix by default (issue 26).
+    assert SolverSettings().ipopt_options(101)["ipopt.limited_memory_aug_solver"] == "extended"
+    with pytest.raises(ValueError, match="lbfgs_aug_solver must be one of extended, sherman-morrison"):
+        SolverSettings(lbfgs_aug_solver="woodbury")
     with pytest.raises(ValueError, match="formulation"):
         ProblemSettings("fast")
     with pytest.raises(ValueError, match="weights.length and weights.effort"):
@@ -439,6 +443,22 @@ def test_default_problem_paper_shape(default_result):
     assert np.ptp(v[n // 4:]) < 5
     s = r.summary()
     assert set(s["vs_hill_m"]) == {"K", "HS", "HR"}
+
+
+def test_both_lbfgs_solves_take_the_same_steps():
+    # IPOPT's two ways of solving with the L-BFGS matrix (solver.LBFGS_AUG_SOLVERS: its
+    # low-rank term in the factorised matrix, the default, or Sherman-Morrison back-solves)
+    # are the same linear algebra but for rounding: the same optimum, and the summary says
+    # which ran.
+    from skijump_pin.studies.compare import angles_rms_deg
+
+    req = default_request(settings=Settings(nodes=11, refine_tol=0.0))
+    ext = optimise(req, print_level=0)
+    sm = optimise(req, print_level=0, solver={"lbfgs_aug_solver": "sherman-morrison"})
+    assert ext.solver["lbfgs_aug_solver"] == "extended" and sm.solver["lbfgs_aug_solver"] == "sherman-morrison"
+    assert ext.solver["status"] in OK and sm.solver["status"] in OK
+    assert ext.jump_length == pytest.approx(sm.jump_length, abs=0.01)
+    assert angles_rms_deg(ext, sm) < 0.05
 
 
 @pytest.mark.slow

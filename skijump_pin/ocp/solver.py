@@ -37,6 +37,7 @@ START_OPTIONS = {
                                                              "slack_bound_frac", "mult_bound_push")}},
 }
 HESSIANS = ("limited-memory", "exact")
+LBFGS_AUG_SOLVERS = ("extended", "sherman-morrison")  # IPOPT's limited_memory_aug_solver
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,14 @@ class SolverSettings:
     hessian: str = "limited-memory"
     # IPOPT limited_memory_max_history; None: 30 below 26 nodes, else 6 (IPOPT's default).
     lbfgs_history: Optional[int] = None
+    # How IPOPT solves with the L-BFGS matrix (limited_memory_aug_solver).  "extended" puts its
+    # low-rank term into the factorised KKT matrix (2 x history more rows and columns):
+    # one factorisation a little larger, one back-solve; "sherman-morrison" (IPOPT's default)
+    # factorises the matrix without it and pays 2 x history more back-solves per iteration.
+    # The same steps but for rounding (which can change a long solve's path: the cold default
+    # job 235 -> 248 iterations, the same optimum); extended: 0.82 of a near request's solve
+    # (docs/benchmarks.md).
+    lbfgs_aug_solver: str = "extended"
     # IPOPT's "acceptable" stop: after 15 iterations at 10x the tolerance (constraints to
     # 1e-6); with L-BFGS the last digits of the dual infeasibility converge slowly.
     acceptable_tol: float = 1e-4
@@ -84,6 +93,9 @@ class SolverSettings:
             raise ValueError(f"perturb_always_cd must be true or false, got {self.perturb_always_cd!r}")
         if not isinstance(self.compiled, bool):
             raise ValueError(f"compiled must be true or false, got {self.compiled!r}")
+        if self.lbfgs_aug_solver not in LBFGS_AUG_SOLVERS:
+            raise ValueError(f"lbfgs_aug_solver must be one of {', '.join(LBFGS_AUG_SOLVERS)}, "
+                             f"got {self.lbfgs_aug_solver!r}")
         h = self.lbfgs_history
         if h is not None and (isinstance(h, bool) or not isinstance(h, int) or not 1 <= h <= 100):
             raise ValueError(f"lbfgs_history must be an integer in 1..100 or None, got {h!r}")
@@ -110,6 +122,7 @@ class SolverSettings:
                 "ipopt.max_wall_time": float(self.time_limit_s), "ipopt.print_level": self.print_level,
                 "print_time": False, "ipopt.hessian_approximation": self.hessian,
                 "ipopt.limited_memory_max_history": self.history(nodes),
+                "ipopt.limited_memory_aug_solver": self.lbfgs_aug_solver,
                 "ipopt.acceptable_tol": self.acceptable_tol, "ipopt.acceptable_iter": 15,
                 "ipopt.acceptable_constr_viol_tol": 1e-6, "error_on_fail": False, **self.kkt_options()}
         if self.print_level == 0:
