@@ -73,7 +73,9 @@ VARIANTS = {"lbfgs": {}, "exact": {"hessian": "exact"}, "compiled": {"compiled":
             "history20": {"lbfgs_history": 20},
             # IPOPT's Sherman-Morrison back-solves with the L-BFGS matrix, 2 x history per iteration
             # (the job's default before issue 26; solver.SolverSettings.lbfgs_aug_solver)
-            "sm": {"lbfgs_aug_solver": "sherman-morrison"}}
+            "sm": {"lbfgs_aug_solver": "sherman-morrison"},
+            # MUMPS's orderings other than the job's METIS (5): AMD 0, AMF 2, PORD 4, QAMD 6
+            **{f"order{k}": {"mumps_pivot_order": k} for k in (0, 2, 4, 6)}}
 # The neighbour start's barrier (solver.START_OPTIONS["neighbour"], overridden for a variant):
 # where IPOPT's barrier parameter and its pushes off the bounds start from a stored optimum.
 _NEIGHBOUR = dict(solver_mod.START_OPTIONS["neighbour"])
