@@ -101,6 +101,9 @@ START_VARIANTS = {
     # (mumps_permuting_scaling 7, mumps_scaling 77 by default): what one factorisation costs.
     "pivtol8": {"ipopt.mumps_pivtol": 1e-8},
     "noscale": {"ipopt.mumps_permuting_scaling": 0, "ipopt.mumps_scaling": 0},
+    # No iterative refinement step unless IPOPT's residual test asks for one (min_refinement_steps,
+    # default 1): one back-solve per iteration fewer.
+    "ref0": {"ipopt.min_refinement_steps": 0},
 }
 
 
