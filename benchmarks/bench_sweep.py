@@ -11,8 +11,9 @@ concurrency (the servers' workers in total), in each of the sweep's orders asked
 (sweep.ORDERS: "nearest" sends next the row nearest to a finished one, "given" the grid's
 own order), and with each kind of the servers' derivatives asked for (compiled C code, the
 service's default, or CasADi's virtual machine; a compiled run reuses the machine's cached
-libraries, as a running service does).  Prints a table: wall time, jumps per minute, the mean request-to-reply time of
-a row (queueing included), the IPOPT iterations per row, and the ratio to the first run.
+libraries, as a running service does).  Prints a table: wall time, jumps per minute, the
+mean request-to-reply time of a row (queueing included), the IPOPT iterations per row, and
+the ratio to the first run.
 """
 from __future__ import annotations
 
@@ -115,11 +116,11 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as tmp:
         k = 0
         for s in a.setups.split(","):
+            n_srv, n_wrk = (int(v) for v in s.split("x"))
             for order in a.orders.split(","):  # each run its own folder: a repeat starts empty too
                 for der in a.derivatives.split(","):
                     if der not in DERIVATIVES:
                         raise SystemExit(f"--derivatives: one of {', '.join(DERIVATIVES)}, got {der!r}")
-                    n_srv, n_wrk = (int(v) for v in s.split("x"))
                     out.append(run_setup(n_srv, n_wrk, sp, Path(tmp) / f"run{k}", order, der))
                     k += 1
                 print(f"  {out[-1]['setup']}: {out[-1]['wall_s']:.0f} s", flush=True)
